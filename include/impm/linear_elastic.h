@@ -1,0 +1,57 @@
+#pragma once
+
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/symmetric_tensor.h>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /**
+   * Linear elastic material in the small-strain rate form the papers use
+   * (seed 2 eq. 27): sigma^{n} = sigma^{n-1} + C : (strain rate) dt, with the
+   * isotropic C of Young's modulus and Poisson's ratio (plane strain in 2D,
+   * uniaxial stress in 1D).
+   */
+  template <int dim>
+  class LinearElastic
+  {
+  public:
+    static void
+    declare_parameters(ParameterHandler &prm);
+
+    /// Reads subsection Material; throws InputError for bad values.
+    void
+    parse_parameters(ParameterHandler &prm);
+
+    /// C : strain increment.
+    SymmetricTensor<2, dim>
+    stress_increment(const SymmetricTensor<2, dim> &strain_increment) const
+    {
+      if constexpr (dim == 1)
+        return youngs_modulus * strain_increment;
+      else
+        return lambda * trace(strain_increment) * unit_symmetric_tensor<dim>() +
+               2 * mu * strain_increment;
+    }
+
+    /**
+     * The modulus of the fastest (dilatational) wave, which sets the sound
+     * speed of the critical time step: E in 1D (seed 2 eq. 45), lambda + 2 mu
+     * in 2D/3D (equal to E for Poisson's ratio 0, the paper's cantilever).
+     */
+    double
+    wave_modulus() const
+    {
+      return dim == 1 ? youngs_modulus : lambda + 2 * mu;
+    }
+
+    double density        = 0;
+    double youngs_modulus = 0;
+    double poissons_ratio = 0;
+
+  private:
+    double lambda = 0;
+    double mu     = 0;
+  };
+} // namespace impm

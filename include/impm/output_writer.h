@@ -1,0 +1,81 @@
+#pragma once
+
+#include <impm/background_grid.h>
+#include <impm/explicit_mpm.h>
+#include <impm/material_points.h>
+
+#include <functional>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /**
+   * Writes @p path whole or not at all: the content goes to a temporary file
+   * that is renamed onto @p path. Throws OutputError on failure (this rank).
+   */
+  void
+  write_file_atomically(const std::string &path, const std::function<void(std::ostream &)> &writer);
+
+  /**
+   * statistics.csv: one header line, one row per output time (INTERFACE.md).
+   * Rank 0 keeps the rows and rewrites the file whole at each row, so the
+   * file on disk is always complete.
+   */
+  class StatisticsFile
+  {
+  public:
+    StatisticsFile(const std::string &path, const std::vector<std::string> &columns, MPI_Comm comm);
+    void
+    add_row(const std::vector<double> &values);
+    const std::vector<std::string> &
+    columns() const
+    {
+      return column_names;
+    }
+    const std::vector<std::vector<double>> &
+    rows() const
+    {
+      return table;
+    }
+
+  private:
+    std::string                      path;
+    std::vector<std::string>         column_names;
+    std::vector<std::vector<double>> table;
+    MPI_Comm                         communicator;
+  };
+
+  /**
+   * VTU/PVTU output of the material points and the grid, with the PVD
+   * time-series records ParaView opens. Every file is written whole or not
+   * at all; a failure on any rank is an OutputError on all.
+   */
+  template <int dim>
+  class OutputWriter
+  {
+  public:
+    OutputWriter(const std::string &directory, MPI_Comm comm);
+
+    void
+    write(const double               time,
+          const BackgroundGrid<dim> &grid,
+          const MaterialPoints<dim> &points,
+          const ExplicitMPM<dim> &   mpm);
+
+  private:
+    void
+    write_particles(const std::string &base, const MaterialPoints<dim> &points) const;
+    void
+    write_grid(const std::string &base, const BackgroundGrid<dim> &grid, const ExplicitMPM<dim> &mpm) const;
+
+    std::string                                 directory;
+    MPI_Comm                                    communicator;
+    unsigned int                                counter = 0;
+    std::vector<std::pair<double, std::string>> particle_records, grid_records;
+  };
+} // namespace impm

@@ -1,0 +1,108 @@
+#pragma once
+
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/point.h>
+
+#include <impm/background_grid.h>
+#include <impm/material_points.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /// What a postprocessor may look at.
+  template <int dim>
+  struct SimulationState
+  {
+    const BackgroundGrid<dim> &grid;
+    const MaterialPoints<dim> &points;
+    double                     time;
+  };
+
+  /**
+   * A postprocessor adds columns to statistics.csv (INTERFACE.md). Values are
+   * collective: every rank calls values() and gets the same answer.
+   */
+  template <int dim>
+  class Postprocessor
+  {
+  public:
+    virtual ~Postprocessor() = default;
+    virtual std::vector<std::string>
+    column_names() const = 0;
+    /// Called once after the material points were seeded.
+    virtual void
+    initialize(const SimulationState<dim> &)
+    {}
+    virtual std::vector<double>
+    values(const SimulationState<dim> &state) const = 0;
+  };
+
+  /**
+   * `energy`: kinetic energy sum m v^2 / 2, strain energy sum V sigma:eps / 2
+   * (exact for the linear elastic small-strain model) and the total momentum.
+   */
+  template <int dim>
+  class EnergyPostprocessor : public Postprocessor<dim>
+  {
+  public:
+    std::vector<std::string>
+    column_names() const override;
+    std::vector<double>
+    values(const SimulationState<dim> &state) const override;
+  };
+
+  /**
+   * `point displacement`: displacement of the material point whose initial
+   * position is nearest each of `Points`.
+   */
+  template <int dim>
+  class PointDisplacementPostprocessor : public Postprocessor<dim>
+  {
+  public:
+    explicit PointDisplacementPostprocessor(const std::vector<Point<dim>> &points);
+    std::vector<std::string>
+    column_names() const override;
+    void
+    initialize(const SimulationState<dim> &state) override;
+    std::vector<double>
+    values(const SimulationState<dim> &state) const override;
+
+  private:
+    std::vector<Point<dim>>            requested;
+    std::vector<types::particle_index> tracked_ids;
+  };
+
+  /// Owns subsection Postprocess and the selected postprocessors.
+  template <int dim>
+  class Postprocessors
+  {
+  public:
+    static void
+    declare_parameters(ParameterHandler &prm);
+    void
+    parse_parameters(ParameterHandler &prm);
+
+    void
+    initialize(const SimulationState<dim> &state);
+    std::vector<std::string>
+    column_names() const;
+    std::vector<double>
+    values(const SimulationState<dim> &state) const;
+
+    double      output_interval = 0;
+    std::string output_format   = "vtu";
+
+  private:
+    std::vector<std::unique_ptr<Postprocessor<dim>>> postprocessors;
+  };
+
+  /// Parses 'x,y; x,y; ...' into points, naming @p parameter in errors.
+  template <int dim>
+  std::vector<Point<dim>>
+  parse_point_list(const std::string &text, const std::string &parameter);
+} // namespace impm
