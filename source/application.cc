@@ -68,7 +68,6 @@ namespace impm
     template <int dim>
     void
     run_dimension(const CommandLine &line,
-                  const std::string &text,
                   MPI_Comm           communicator,
                   std::ostream &     out)
     {
@@ -76,7 +75,7 @@ namespace impm
       Simulator<dim>::declare_parameters(prm);
       try
         {
-          prm.parse_input_from_string(text, line.parameter_file);
+          prm.parse_input(line.parameter_file);
         }
       catch (const std::exception &exc)
         {
@@ -145,11 +144,11 @@ namespace impm
           if (assignment.rfind("Dimension=", 0) == 0 || assignment.rfind("Dimension =", 0) == 0)
             dimension = dealii::Utilities::trim(assignment.substr(assignment.find('=') + 1));
         if (dimension == "1")
-          run_dimension<1>(line, text, communicator, out);
+          run_dimension<1>(line, communicator, out);
         else if (dimension == "2")
-          run_dimension<2>(line, text, communicator, out);
+          run_dimension<2>(line, communicator, out);
         else if (dimension == "3")
-          run_dimension<3>(line, text, communicator, out);
+          run_dimension<3>(line, communicator, out);
         else
           throw InputError(line.parameter_file + ": Dimension = " + dimension +
                            " is not allowed: it must be 1, 2 or 3.");

@@ -2,6 +2,7 @@
 // the parameter file exactly as the executable does, then writes the file
 // `output` that numdiff compares with NAME.output:
 //   - the exit status and the error message (the test folder's path removed),
+//   - the names of the files in the output directory,
 //   - statistics.csv without the wall_time column, each number written as
 //     "mantissa e<exponent>" so that numdiff's tolerance acts relative to the
 //     value; values below 1e-10 of their column's largest magnitude are 0
@@ -12,6 +13,7 @@
 
 #include <impm/application.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -78,6 +80,19 @@ main(int argc, char **argv)
   if (!folder.empty())
     message = replace_all(message, folder + "/", "");
   out << message;
+
+  // The files the run left (names only): outputs exist, no temporary is left.
+  if (std::filesystem::is_directory("run"))
+    {
+      std::vector<std::string> files;
+      for (const auto &entry : std::filesystem::directory_iterator("run"))
+        files.push_back(entry.path().filename().string());
+      std::sort(files.begin(), files.end());
+      out << "files:";
+      for (const auto &f : files)
+        out << ' ' << f;
+      out << '\n';
+    }
 
   std::ifstream statistics("run/statistics.csv");
   if (!statistics)
