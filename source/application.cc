@@ -11,14 +11,12 @@
 #include <fstream>
 #include <sstream>
 
-namespace impm
-{
-  namespace
-  {
-    const char *usage =
-      "usage: impm PARAMETER_FILE [--set 'Subsection/Name=value']... [--output-directory DIR]\n"
-      "       impm --print-parameters\n"
-      "       impm --version\n";
+namespace impm {
+  namespace {
+    const char *usage = "usage: impm PARAMETER_FILE [--set "
+                        "'Subsection/Name=value']... [--output-directory DIR]\n"
+                        "       impm --print-parameters\n"
+                        "       impm --version\n";
 
     struct CommandLine
     {
@@ -36,9 +34,10 @@ namespace impm
       CommandLine line;
       for (unsigned int i = 0; i < arguments.size(); ++i)
         {
-          const std::string &a = arguments[i];
-          auto value = [&](const std::string &option) {
-            if (a.size() > option.size() && a.compare(0, option.size() + 1, option + "=") == 0)
+          const std::string &a     = arguments[i];
+          auto               value = [&](const std::string &option) {
+            if (a.size() > option.size() &&
+                a.compare(0, option.size() + 1, option + "=") == 0)
               return a.substr(option.size() + 1);
             if (i + 1 >= arguments.size())
               throw InputError(option + " needs a value.\n" + usage);
@@ -52,15 +51,16 @@ namespace impm
             line.help = true;
           else if (a == "--set" || a.rfind("--set=", 0) == 0)
             line.overrides.push_back(value("--set"));
-          else if (a == "--output-directory" || a.rfind("--output-directory=", 0) == 0)
+          else if (a == "--output-directory" ||
+                   a.rfind("--output-directory=", 0) == 0)
             line.output_directory = value("--output-directory");
           else if (!a.empty() && a[0] == '-')
             throw InputError("unknown option " + a + "\n" + usage);
           else if (line.parameter_file.empty())
             line.parameter_file = a;
           else
-            throw InputError("more than one parameter file: " + line.parameter_file + " and " + a +
-                             "\n" + usage);
+            throw InputError("more than one parameter file: " +
+                             line.parameter_file + " and " + a + "\n" + usage);
         }
       return line;
     }
@@ -69,7 +69,7 @@ namespace impm
     void
     run_dimension(const CommandLine &line,
                   MPI_Comm           communicator,
-                  std::ostream &     out)
+                  std::ostream      &out)
     {
       ParameterHandler prm;
       Simulator<dim>::declare_parameters(prm);
@@ -88,7 +88,10 @@ namespace impm
 
       const std::string folder =
         std::filesystem::path(line.parameter_file).parent_path().string();
-      Simulator<dim> simulator(prm, folder.empty() ? "." : folder, communicator, out);
+      Simulator<dim> simulator(prm,
+                               folder.empty() ? "." : folder,
+                               communicator,
+                               out);
       simulator.run();
     }
   } // namespace
@@ -96,10 +99,11 @@ namespace impm
   int
   run_application(const std::vector<std::string> &arguments,
                   MPI_Comm                        communicator,
-                  std::ostream &                  out,
-                  std::ostream &                  err)
+                  std::ostream                   &out,
+                  std::ostream                   &err)
   {
-    const bool root = dealii::Utilities::MPI::this_mpi_process(communicator) == 0;
+    const bool root =
+      dealii::Utilities::MPI::this_mpi_process(communicator) == 0;
     try
       {
         const CommandLine line = parse_command_line(arguments);
@@ -112,7 +116,8 @@ namespace impm
         if (line.version)
           {
             if (root)
-              out << "impm " << IMPM_VERSION << " (deal.II " << IMPM_DEAL_II_VERSION << ")\n";
+              out << "impm " << IMPM_VERSION << " (deal.II "
+                  << IMPM_DEAL_II_VERSION << ")\n";
             return ExitCode::success;
           }
         if (line.print_parameters)
@@ -121,10 +126,13 @@ namespace impm
             Simulator<2>::declare_parameters(prm);
             if (root)
               {
-                out << "# impm " << IMPM_VERSION
-                    << ": every parameter with its default, pattern and documentation.\n"
-                    << "# Shown for Dimension = 2; lists of coordinates have Dimension "
-                       "components, and 3D adds the Front and Back boundaries.\n";
+                out
+                  << "# impm " << IMPM_VERSION
+                  << ": every parameter with its default, pattern and "
+                     "documentation.\n"
+                  << "# Shown for Dimension = 2; lists of coordinates have "
+                     "Dimension "
+                     "components, and 3D adds the Front and Back boundaries.\n";
                 prm.print_parameters(out, dealii::ParameterHandler::PRM);
               }
             return ExitCode::success;
@@ -134,15 +142,18 @@ namespace impm
 
         std::ifstream file(line.parameter_file);
         if (!file)
-          throw InputError("cannot read the parameter file " + line.parameter_file);
+          throw InputError("cannot read the parameter file " +
+                           line.parameter_file);
         std::stringstream buffer;
         buffer << file.rdbuf();
         const std::string text = buffer.str();
 
         std::string dimension = find_top_level_entry(text, "Dimension", "2");
         for (const std::string &assignment : line.overrides)
-          if (assignment.rfind("Dimension=", 0) == 0 || assignment.rfind("Dimension =", 0) == 0)
-            dimension = dealii::Utilities::trim(assignment.substr(assignment.find('=') + 1));
+          if (assignment.rfind("Dimension=", 0) == 0 ||
+              assignment.rfind("Dimension =", 0) == 0)
+            dimension = dealii::Utilities::trim(
+              assignment.substr(assignment.find('=') + 1));
         if (dimension == "1")
           run_dimension<1>(line, communicator, out);
         else if (dimension == "2")
@@ -164,7 +175,8 @@ namespace impm
       {
         if (root)
           err << "impm: the run failed: " << e.what()
-              << "\nimpm: the last state was written to the output directory." << std::endl;
+              << "\nimpm: the last state was written to the output directory."
+              << std::endl;
         return ExitCode::run_failed;
       }
     catch (const OutputError &e)
@@ -176,8 +188,8 @@ namespace impm
     catch (const std::exception &e)
       {
         if (root)
-          err << "impm: the run failed with an internal error: " << parameter_error_message(e)
-              << std::endl;
+          err << "impm: the run failed with an internal error: "
+              << parameter_error_message(e) << std::endl;
         return ExitCode::run_failed;
       }
   }

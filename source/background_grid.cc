@@ -2,13 +2,9 @@
 #include <deal.II/base/utilities.h>
 
 #include <deal.II/distributed/tria.h>
-
 #include <deal.II/dofs/dof_tools.h>
-
 #include <deal.II/fe/fe_q.h>
-
 #include <deal.II/grid/grid_generator.h>
-
 #include <deal.II/numerics/vector_tools.h>
 
 #include <impm/background_grid.h>
@@ -17,8 +13,7 @@
 
 #include <cmath>
 
-namespace impm
-{
+namespace impm {
   BoundaryType
   parse_boundary_type(const std::string &name)
   {
@@ -56,8 +51,8 @@ namespace impm
 
   template <int dim>
   BackgroundGrid<dim>::BackgroundGrid(const MPI_Comm communicator)
-    : communicator(communicator)
-    , fe(FE_Q<dim>(1), dim)
+      : communicator(communicator)
+      , fe(FE_Q<dim>(1), dim)
   {
     // Vertex v of FE_Q(1) is deal.II's vertex v (lexicographic); the system
     // element numbers its dofs vertex by vertex.
@@ -78,7 +73,8 @@ namespace impm
   std::string
   BackgroundGrid<dim>::face_name(const unsigned int face)
   {
-    static const char *names[] = {"Left", "Right", "Bottom", "Top", "Front", "Back"};
+    static const char *names[] =
+      {"Left", "Right", "Bottom", "Top", "Front", "Back"};
     return names[face];
   }
 
@@ -88,45 +84,50 @@ namespace impm
   {
     prm.enter_subsection("Grid");
     {
-      const std::string zeros = dim == 1 ? "0" : (dim == 2 ? "0, 0" : "0, 0, 0");
-      const std::string ones  = dim == 1 ? "1" : (dim == 2 ? "1, 1" : "1, 1, 1");
+      const std::string zeros =
+        dim == 1 ? "0" : (dim == 2 ? "0, 0" : "0, 0, 0");
+      const std::string ones = dim == 1 ? "1" : (dim == 2 ? "1, 1" : "1, 1, 1");
       prm.declare_entry("Lower corner",
                         zeros,
                         Patterns::List(Patterns::Double(), dim, dim),
                         "Lower corner of the box (m), " + std::to_string(dim) +
                           " comma-separated coordinates.");
-      prm.declare_entry("Upper corner",
-                        ones,
-                        Patterns::List(Patterns::Double(), dim, dim),
-                        "Upper corner of the box (m), " + std::to_string(dim) +
-                          " comma-separated coordinates; each above the lower corner's.");
-      prm.declare_entry("Cell size",
-                        "0.1",
-                        Patterns::Double(0),
-                        "Edge of the coarsest cubic cell (m), > 0. It must divide every edge "
-                        "of the box into a whole number of cells.");
+      prm.declare_entry(
+        "Upper corner",
+        ones,
+        Patterns::List(Patterns::Double(), dim, dim),
+        "Upper corner of the box (m), " + std::to_string(dim) +
+          " comma-separated coordinates; each above the lower corner's.");
+      prm.declare_entry(
+        "Cell size",
+        "0.1",
+        Patterns::Double(0),
+        "Edge of the coarsest cubic cell (m), > 0. It must divide every edge "
+        "of the box into a whole number of cells.");
       prm.enter_subsection("Boundary");
       {
         for (unsigned int face = 0; face < 2 * dim; ++face)
-          prm.declare_entry(face_name(face),
-                            "no slip",
-                            Patterns::Selection("no slip|free slip|fixed|free|open"),
-                            "Velocity condition on the " + face_name(face) +
-                              " face: no slip and fixed set the velocity to zero, "
-                              "free slip its normal component, free and open set "
-                              "nothing; material points that leave through an open "
-                              "face are removed and counted, through any other face "
-                              "the run fails.");
+          prm.declare_entry(
+            face_name(face),
+            "no slip",
+            Patterns::Selection("no slip|free slip|fixed|free|open"),
+            "Velocity condition on the " + face_name(face) +
+              " face: no slip and fixed set the velocity to zero, "
+              "free slip its normal component, free and open set "
+              "nothing; material points that leave through an open "
+              "face are removed and counted, through any other face "
+              "the run fails.");
       }
       prm.leave_subsection();
       prm.enter_subsection("Static refinement");
       {
-        prm.declare_entry("Levels",
-                          "0",
-                          Patterns::Integer(0, 12),
-                          "Number of refinement levels above the coarse Cell size applied, "
-                          "before the material points are seeded, to cells whose centre lies "
-                          "where the Region function is > 0.5.");
+        prm.declare_entry(
+          "Levels",
+          "0",
+          Patterns::Integer(0, 12),
+          "Number of refinement levels above the coarse Cell size applied, "
+          "before the material points are seeded, to cells whose centre lies "
+          "where the Region function is > 0.5.");
         prm.enter_subsection("Region");
         Functions::ParsedFunction<dim>::declare_parameters(prm, 1);
         prm.set("Function expression", "0");
@@ -149,17 +150,19 @@ namespace impm
     for (unsigned int d = 0; d < dim; ++d)
       {
         if (!(upper_corner[d] > lower_corner[d]))
-          throw InputError("Grid/Upper corner = " + prm.get("Upper corner") +
-                           " is not above Grid/Lower corner = " + prm.get("Lower corner") +
-                           " in coordinate " + std::to_string(d) +
-                           ": each upper coordinate must exceed the lower one.");
+          throw InputError(
+            "Grid/Upper corner = " + prm.get("Upper corner") +
+            " is not above Grid/Lower corner = " + prm.get("Lower corner") +
+            " in coordinate " + std::to_string(d) +
+            ": each upper coordinate must exceed the lower one.");
         const double length = upper_corner[d] - lower_corner[d];
         const double n      = std::round(length / cell_size);
         if (n < 1 || std::abs(n * cell_size - length) > 1e-8 * length)
           throw InputError("Grid/Cell size = " + prm.get("Cell size") +
                            " does not divide the box edge of length " +
                            Utilities::to_string(length) + " in coordinate " +
-                           std::to_string(d) + " into a whole number of cells.");
+                           std::to_string(d) +
+                           " into a whole number of cells.");
         n_cells_per_direction[d] = static_cast<unsigned int>(n);
       }
     prm.enter_subsection("Boundary");
@@ -182,20 +185,26 @@ namespace impm
     if constexpr (dim == 1)
       {
         if (Utilities::MPI::n_mpi_processes(communicator) > 1)
-          throw InputError("Dimension = 1 runs on one MPI rank only; it was started on " +
-                           std::to_string(Utilities::MPI::n_mpi_processes(communicator)) +
-                           " ranks.");
+          throw InputError(
+            "Dimension = 1 runs on one MPI rank only; it was started on " +
+            std::to_string(Utilities::MPI::n_mpi_processes(communicator)) +
+            " ranks.");
         triangulation = std::make_unique<Triangulation<dim>>(
           Triangulation<dim>::limit_level_difference_at_vertices);
       }
     else
-      triangulation = std::make_unique<parallel::distributed::Triangulation<dim>>(
-        communicator, Triangulation<dim>::limit_level_difference_at_vertices);
+      triangulation =
+        std::make_unique<parallel::distributed::Triangulation<dim>>(
+          communicator,
+          Triangulation<dim>::limit_level_difference_at_vertices);
 
     std::vector<unsigned int> repetitions(n_cells_per_direction.begin(),
                                           n_cells_per_direction.end());
-    GridGenerator::subdivided_hyper_rectangle(
-      *triangulation, repetitions, lower_corner, upper_corner, /*colorize=*/true);
+    GridGenerator::subdivided_hyper_rectangle(*triangulation,
+                                              repetitions,
+                                              lower_corner,
+                                              upper_corner,
+                                              /*colorize=*/true);
 
     for (unsigned int level = 0; level < static_refinement_levels; ++level)
       {
@@ -224,7 +233,8 @@ namespace impm
 
     hanging_node_constraints.clear();
     hanging_node_constraints.reinit(locally_relevant_dofs);
-    DoFTools::make_hanging_node_constraints(dof_handler, hanging_node_constraints);
+    DoFTools::make_hanging_node_constraints(dof_handler,
+                                            hanging_node_constraints);
     hanging_node_constraints.close();
 
     velocity_constraints.clear();
@@ -247,8 +257,12 @@ namespace impm
             case BoundaryType::open:
               continue;
           }
-        VectorTools::interpolate_boundary_values(
-          mapping, dof_handler, face, zero, velocity_constraints, mask);
+        VectorTools::interpolate_boundary_values(mapping,
+                                                 dof_handler,
+                                                 face,
+                                                 zero,
+                                                 velocity_constraints,
+                                                 mask);
       }
     velocity_constraints.close();
   }

@@ -2,8 +2,7 @@
 #include <impm/linear_elastic.h>
 #include <impm/parameter_tools.h>
 
-namespace impm
-{
+namespace impm {
   template <int dim>
   void
   LinearElastic<dim>::declare_parameters(ParameterHandler &prm)
@@ -13,7 +12,10 @@ namespace impm
                       "linear elastic",
                       Patterns::Selection("linear elastic"),
                       "Constitutive model of the material points.");
-    prm.declare_entry("Density", "1000", Patterns::Double(0), "Mass density (kg/m^3), > 0.");
+    prm.declare_entry("Density",
+                      "1000",
+                      Patterns::Double(0),
+                      "Mass density (kg/m^3), > 0.");
     prm.declare_entry("Young's modulus",
                       "1e6",
                       Patterns::Double(0),
@@ -37,10 +39,12 @@ namespace impm
     require_positive("Material/Density", density);
     require_positive("Material/Young's modulus", youngs_modulus);
     if (!(poissons_ratio > -1 && poissons_ratio < 0.5))
-      throw InputError("Material/Poisson's ratio = " + Utilities::to_string(poissons_ratio) +
-                       " is not allowed: it must lie in (-1, 0.5).");
-    lambda = youngs_modulus * poissons_ratio / ((1 + poissons_ratio) * (1 - 2 * poissons_ratio));
-    mu     = youngs_modulus / (2 * (1 + poissons_ratio));
+      throw InputError(
+        "Material/Poisson's ratio = " + Utilities::to_string(poissons_ratio) +
+        " is not allowed: it must lie in (-1, 0.5).");
+    lambda = youngs_modulus * poissons_ratio /
+             ((1 + poissons_ratio) * (1 - 2 * poissons_ratio));
+    mu = youngs_modulus / (2 * (1 + poissons_ratio));
   }
 
   template class LinearElastic<1>;

@@ -11,11 +11,10 @@
 #include <map>
 #include <sstream>
 
-namespace impm
-{
+namespace impm {
   template <int dim>
   MaterialPoints<dim>::MaterialPoints()
-    : initial_velocity(dim)
+      : initial_velocity(dim)
   {}
 
   template <int dim>
@@ -23,24 +22,27 @@ namespace impm
   MaterialPoints<dim>::declare_parameters(ParameterHandler &prm)
   {
     prm.enter_subsection("Material points");
-    prm.declare_entry("Particles per cell",
-                      "2",
-                      Patterns::Integer(1, 16),
-                      "Material points per cell and direction for the regular seeding "
-                      "(so Particles per cell^dim per cell), at reference positions "
-                      "(i + 1/2) / Particles per cell.");
-    prm.declare_entry("Interpolation",
-                      "MPM",
-                      Patterns::Selection("MPM"),
-                      "Particle-grid interpolation: MPM = the standard point "
-                      "(Dirac) characteristic function with Q1 shape functions.");
-    prm.declare_entry("Particle file",
-                      "",
-                      Patterns::Anything(),
-                      "Optional CSV file with a header x[,y[,z]] and one material point "
-                      "per row. When set, Region is not used and a point's mass is "
-                      "Density x cell volume / points in its cell. A relative name is "
-                      "relative to the parameter file's folder.");
+    prm.declare_entry(
+      "Particles per cell",
+      "2",
+      Patterns::Integer(1, 16),
+      "Material points per cell and direction for the regular seeding "
+      "(so Particles per cell^dim per cell), at reference positions "
+      "(i + 1/2) / Particles per cell.");
+    prm.declare_entry(
+      "Interpolation",
+      "MPM",
+      Patterns::Selection("MPM"),
+      "Particle-grid interpolation: MPM = the standard point "
+      "(Dirac) characteristic function with Q1 shape functions.");
+    prm.declare_entry(
+      "Particle file",
+      "",
+      Patterns::Anything(),
+      "Optional CSV file with a header x[,y[,z]] and one material point "
+      "per row. When set, Region is not used and a point's mass is "
+      "Density x cell volume / points in its cell. A relative name is "
+      "relative to the parameter file's folder.");
     prm.enter_subsection("Region");
     Functions::ParsedFunction<dim>::declare_parameters(prm, 1);
     prm.set("Function expression", "1");
@@ -53,7 +55,8 @@ namespace impm
 
   template <int dim>
   void
-  MaterialPoints<dim>::parse_parameters(ParameterHandler &prm, const std::string &input_directory)
+  MaterialPoints<dim>::parse_parameters(ParameterHandler  &prm,
+                                        const std::string &input_directory)
   {
     prm.enter_subsection("Material points");
     particles_per_cell = prm.get_integer("Particles per cell");
@@ -82,16 +85,19 @@ namespace impm
     properties[Props::volume] = mass / density;
     for (unsigned int d = 0; d < dim; ++d)
       {
-        properties[Props::velocity + d]         = initial_velocity.value(position, d);
+        properties[Props::velocity + d] = initial_velocity.value(position, d);
         properties[Props::initial_position + d] = position[d];
       }
   }
 
   template <int dim>
   void
-  MaterialPoints<dim>::seed(const BackgroundGrid<dim> &grid, const double density)
+  MaterialPoints<dim>::seed(const BackgroundGrid<dim> &grid,
+                            const double               density)
   {
-    handler.initialize(grid.get_triangulation(), grid.mapping, Props::n_properties);
+    handler.initialize(grid.get_triangulation(),
+                       grid.mapping,
+                       Props::n_properties);
     handler.signals.particle_lost.connect(
       [this](const typename Particles::ParticleIterator<dim> &particle,
              const typename Triangulation<dim>::active_cell_iterator &) {
@@ -105,24 +111,28 @@ namespace impm
     handler.update_cached_numbers();
 
     if (handler.n_global_particles() == 0)
-      throw InputError(particle_file.empty() ?
-                         "Material points/Region/Function expression = " +
-                           region_expression +
-                           " contains no material point: it is > 0.5 at none of the "
-                           "regular seeding positions inside the Grid box." :
-                         "Material points/Particle file = " + particle_file +
-                           " has no point inside the Grid box.");
+      throw InputError(
+        particle_file.empty()
+          ? "Material points/Region/Function expression = " +
+              region_expression +
+              " contains no material point: it is > 0.5 at none of the "
+              "regular seeding positions inside the Grid box."
+          : "Material points/Particle file = " + particle_file +
+              " has no point inside the Grid box.");
   }
 
   template <int dim>
   void
-  MaterialPoints<dim>::seed_regular(const BackgroundGrid<dim> &grid, const double density)
+  MaterialPoints<dim>::seed_regular(const BackgroundGrid<dim> &grid,
+                                    const double               density)
   {
-    const unsigned int n = particles_per_cell;
+    const unsigned int n          = particles_per_cell;
     const unsigned int n_per_cell = Utilities::pow(n, dim);
 
     // Pass 1: the positions, so that ids can be numbered without gaps.
-    std::vector<std::pair<typename Triangulation<dim>::active_cell_iterator, Point<dim>>> seeds;
+    std::vector<
+      std::pair<typename Triangulation<dim>::active_cell_iterator, Point<dim>>>
+      seeds;
     for (const auto &cell : grid.get_triangulation().active_cell_iterators())
       if (cell->is_locally_owned())
         for (unsigned int k = 0; k < n_per_cell; ++k)
@@ -131,31 +141,43 @@ namespace impm
             unsigned int rest = k;
             for (unsigned int d = 0; d < dim; ++d, rest /= n)
               reference[d] = (rest % n + 0.5) / n;
-            const Point<dim> position = grid.mapping.transform_unit_to_real_cell(cell, reference);
+            const Point<dim> position =
+              grid.mapping.transform_unit_to_real_cell(cell, reference);
             if (region.value(position) > 0.5)
               seeds.emplace_back(cell, reference);
           }
 
     unsigned long long local = seeds.size(), offset = 0;
-    MPI_Exscan(&local, &offset, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, grid.communicator);
+    MPI_Exscan(&local,
+               &offset,
+               1,
+               MPI_UNSIGNED_LONG_LONG,
+               MPI_SUM,
+               grid.communicator);
     if (Utilities::MPI::this_mpi_process(grid.communicator) == 0)
       offset = 0;
 
     std::vector<double> properties(Props::n_properties);
     for (const auto &[cell, reference] : seeds)
       {
-        const Point<dim> position = grid.mapping.transform_unit_to_real_cell(cell, reference);
+        const Point<dim> position =
+          grid.mapping.transform_unit_to_real_cell(cell, reference);
         set_initial_properties(make_array_view(properties),
                                position,
                                density * cell->measure() / n_per_cell,
                                density);
-        handler.insert_particle(position, reference, offset++, cell, make_array_view(properties));
+        handler.insert_particle(position,
+                                reference,
+                                offset++,
+                                cell,
+                                make_array_view(properties));
       }
   }
 
   template <int dim>
   void
-  MaterialPoints<dim>::seed_from_file(const BackgroundGrid<dim> &grid, const double density)
+  MaterialPoints<dim>::seed_from_file(const BackgroundGrid<dim> &grid,
+                                      const double               density)
   {
     std::ifstream in(particle_file);
     if (!in)
@@ -163,16 +185,16 @@ namespace impm
                        " cannot be read.");
     std::string line;
     std::getline(in, line);
-    const std::vector<std::string> header = Utilities::split_string_list(line);
-    static const char *names[] = {"x", "y", "z"};
-    bool header_ok = header.size() == dim;
+    const std::vector<std::string> header  = Utilities::split_string_list(line);
+    static const char             *names[] = {"x", "y", "z"};
+    bool                           header_ok = header.size() == dim;
     for (unsigned int d = 0; header_ok && d < dim; ++d)
       header_ok = header[d] == names[d];
     if (!header_ok)
-      throw InputError("Material points/Particle file = " + particle_file +
-                       ": line 1 is <" + line + ">; Dimension = " + std::to_string(dim) +
-                       " needs the header " + (dim == 1 ? "x" : (dim == 2 ? "x,y" : "x,y,z")) +
-                       ".");
+      throw InputError(
+        "Material points/Particle file = " + particle_file + ": line 1 is <" +
+        line + ">; Dimension = " + std::to_string(dim) + " needs the header " +
+        (dim == 1 ? "x" : (dim == 2 ? "x,y" : "x,y,z")) + ".");
     std::vector<Point<dim>> points;
     unsigned int            line_number = 1;
     while (std::getline(in, line))
@@ -180,25 +202,27 @@ namespace impm
         ++line_number;
         if (Utilities::trim(line).empty())
           continue;
-        const std::vector<std::string> fields = Utilities::split_string_list(line);
-        Point<dim>                     p;
-        bool                           ok = fields.size() == dim;
+        const std::vector<std::string> fields =
+          Utilities::split_string_list(line);
+        Point<dim> p;
+        bool       ok = fields.size() == dim;
         for (unsigned int d = 0; ok && d < dim; ++d)
           {
             std::istringstream value(fields[d]);
             ok = static_cast<bool>(value >> p[d]) && value.eof();
           }
         if (!ok)
-          throw InputError("Material points/Particle file = " + particle_file + ", line " +
-                           std::to_string(line_number) + ": <" + line + "> is not " +
-                           std::to_string(dim) + " comma-separated numbers.");
+          throw InputError("Material points/Particle file = " + particle_file +
+                           ", line " + std::to_string(line_number) + ": <" +
+                           line + "> is not " + std::to_string(dim) +
+                           " comma-separated numbers.");
         points.push_back(p);
       }
 
     // Locate every point; keep those in locally owned cells. Ids are the row
     // numbers, so they are the same on any number of ranks.
     GridTools::Cache<dim> cache(grid.get_triangulation(), grid.mapping);
-    const auto locations = GridTools::compute_point_locations(cache, points);
+    const auto  locations = GridTools::compute_point_locations(cache, points);
     const auto &cells     = std::get<0>(locations);
     const auto &qpoints   = std::get<1>(locations);
     const auto &indices   = std::get<2>(locations);
@@ -211,16 +235,23 @@ namespace impm
           for (unsigned int q = 0; q < indices[c].size(); ++q)
             {
               const Point<dim> &position = points[indices[c][q]];
-              set_initial_properties(make_array_view(properties), position, mass, density);
-              handler.insert_particle(
-                position, qpoints[c][q], indices[c][q], cells[c], make_array_view(properties));
+              set_initial_properties(make_array_view(properties),
+                                     position,
+                                     mass,
+                                     density);
+              handler.insert_particle(position,
+                                      qpoints[c][q],
+                                      indices[c][q],
+                                      cells[c],
+                                      make_array_view(properties));
             }
         }
   }
 
   template <int dim>
   void
-  MaterialPoints<dim>::sort_into_cells(const BackgroundGrid<dim> &grid, const double time)
+  MaterialPoints<dim>::sort_into_cells(const BackgroundGrid<dim> &grid,
+                                       const double               time)
   {
     lost_points.clear();
     handler.sort_particles_into_subdomains_and_cells();
@@ -238,14 +269,18 @@ namespace impm
                 continue;
               }
             failure << "material point " << lost.id << " at (" << lost.location
-                    << ") left the domain through the " << BackgroundGrid<dim>::face_name(face)
-                    << " boundary (type '" << boundary_type_name(grid.boundary_types[face])
-                    << "', only 'open' lets material out) at time " << time << ". ";
+                    << ") left the domain through the "
+                    << BackgroundGrid<dim>::face_name(face)
+                    << " boundary (type '"
+                    << boundary_type_name(grid.boundary_types[face])
+                    << "', only 'open' lets material out) at time " << time
+                    << ". ";
           }
         else
-          failure << "material point " << lost.id << " at (" << lost.location
-                  << ") moved more than one cell beyond its rank's region at time " << time
-                  << "; reduce the time step. ";
+          failure
+            << "material point " << lost.id << " at (" << lost.location
+            << ") moved more than one cell beyond its rank's region at time "
+            << time << "; reduce the time step. ";
       }
     n_removed_total += Utilities::MPI::sum(removed, grid.communicator);
 

@@ -12,10 +12,10 @@
 #include <fstream>
 #include <iomanip>
 
-namespace impm
-{
+namespace impm {
   void
-  write_file_atomically(const std::string &path, const std::function<void(std::ostream &)> &writer)
+  write_file_atomically(const std::string                         &path,
+                        const std::function<void(std::ostream &)> &writer)
   {
     const std::string temporary = path + ".tmp";
     {
@@ -31,8 +31,7 @@ namespace impm
       throw OutputError("cannot rename " + temporary + " to " + path);
   }
 
-  namespace
-  {
+  namespace {
     /// Runs @p writer on this rank and turns a failure on any rank into an
     /// OutputError on all, so that no rank waits forever on another.
     void
@@ -56,12 +55,12 @@ namespace impm
     }
   } // namespace
 
-  StatisticsFile::StatisticsFile(const std::string &             path,
+  StatisticsFile::StatisticsFile(const std::string              &path,
                                  const std::vector<std::string> &columns,
                                  MPI_Comm                        comm)
-    : path(path)
-    , column_names(columns)
-    , communicator(comm)
+      : path(path)
+      , column_names(columns)
+      , communicator(comm)
   {}
 
   void
@@ -85,23 +84,25 @@ namespace impm
     });
   }
 
-  namespace
-  {
-    /// The material points as dim-0 patches, with the fields INTERFACE.md names.
+  namespace {
+    /// The material points as dim-0 patches, with the fields INTERFACE.md
+    /// names.
     template <int dim>
     class ParticlePatches : public DataOutInterface<0, dim>
     {
     public:
-      ParticlePatches(const MaterialPoints<dim> &points, const unsigned int rank)
+      ParticlePatches(const MaterialPoints<dim> &points,
+                      const unsigned int         rank)
       {
-        using Props = ParticleProperties<dim>;
+        using Props               = ParticleProperties<dim>;
         static const char *axes[] = {"x", "y", "z"};
         for (unsigned int d = 0; d < dim; ++d)
           names.push_back("velocity");
         names.push_back("pressure");
         for (unsigned int i = 0; i < Props::n_tensor_components; ++i)
           {
-            const auto ij = SymmetricTensor<2, dim>::unrolled_to_component_indices(i);
+            const auto ij =
+              SymmetricTensor<2, dim>::unrolled_to_component_indices(i);
             names.push_back(std::string("stress_") + axes[ij[0]] + axes[ij[1]]);
           }
         names.push_back("material_id");
@@ -112,10 +113,11 @@ namespace impm
         for (const auto &particle : points.handler)
           {
             DataOutBase::Patch<0, dim> patch;
-            patch.vertices[0]         = particle.get_location();
-            patch.patch_index         = patches.size();
-            const auto props          = particle.get_properties();
-            const auto sigma          = read_symmetric_tensor<dim>(&props[Props::stress]);
+            patch.vertices[0] = particle.get_location();
+            patch.patch_index = patches.size();
+            const auto props  = particle.get_properties();
+            const auto sigma =
+              read_symmetric_tensor<dim>(&props[Props::stress]);
             patch.data.reinit(names.size(), 1);
             unsigned int k = 0;
             for (unsigned int d = 0; d < dim; ++d)
@@ -141,15 +143,19 @@ namespace impm
       {
         return names;
       }
-      std::vector<std::tuple<unsigned int,
-                             unsigned int,
-                             std::string,
-                             DataComponentInterpretation::DataComponentInterpretation>>
+      std::vector<
+        std::tuple<unsigned int,
+                   unsigned int,
+                   std::string,
+                   DataComponentInterpretation::DataComponentInterpretation>>
       get_nonscalar_data_ranges() const override
       {
         if (dim == 1)
           return {};
-        return {{0, dim - 1, "velocity", DataComponentInterpretation::component_is_part_of_vector}};
+        return {{0,
+                 dim - 1,
+                 "velocity",
+                 DataComponentInterpretation::component_is_part_of_vector}};
       }
 
     private:
@@ -168,12 +174,14 @@ namespace impm
     write_pieces_and_record(const std::string &directory,
                             const std::string &base,
                             MPI_Comm           comm,
-                            const Writer &     writer)
+                            const Writer      &writer)
     {
       const unsigned int rank = Utilities::MPI::this_mpi_process(comm);
       collective_write(comm, [&]() {
         write_file_atomically(directory + "/" + piece_name(base, rank),
-                              [&](std::ostream &out) { writer.write_vtu(out); });
+                              [&](std::ostream &out) {
+                                writer.write_vtu(out);
+                              });
       });
       collective_write(comm, [&]() {
         if (rank != 0)
@@ -182,35 +190,41 @@ namespace impm
         for (unsigned int r = 0; r < Utilities::MPI::n_mpi_processes(comm); ++r)
           pieces.push_back(piece_name(base, r));
         write_file_atomically(directory + "/" + base + ".pvtu",
-                              [&](std::ostream &out) { writer.write_pvtu_record(out, pieces); });
+                              [&](std::ostream &out) {
+                                writer.write_pvtu_record(out, pieces);
+                              });
       });
     }
   } // namespace
 
   template <int dim>
   OutputWriter<dim>::OutputWriter(const std::string &directory, MPI_Comm comm)
-    : directory(directory)
-    , communicator(comm)
+      : directory(directory)
+      , communicator(comm)
   {}
 
   template <int dim>
   void
-  OutputWriter<dim>::write_particles(const std::string &base, const MaterialPoints<dim> &points) const
+  OutputWriter<dim>::write_particles(const std::string         &base,
+                                     const MaterialPoints<dim> &points) const
   {
-    ParticlePatches<dim> patches(points, Utilities::MPI::this_mpi_process(communicator));
+    ParticlePatches<dim> patches(points,
+                                 Utilities::MPI::this_mpi_process(
+                                   communicator));
     write_pieces_and_record(directory, base, communicator, patches);
   }
 
   template <int dim>
   void
-  OutputWriter<dim>::write_grid(const std::string &        base,
+  OutputWriter<dim>::write_grid(const std::string         &base,
                                 const BackgroundGrid<dim> &grid,
-                                const ExplicitMPM<dim> &   mpm) const
+                                const ExplicitMPM<dim>    &mpm) const
   {
     DataOut<dim> data_out;
     data_out.attach_dof_handler(grid.dof_handler);
-    std::vector<DataComponentInterpretation::DataComponentInterpretation> interpretation(
-      dim, DataComponentInterpretation::component_is_part_of_vector);
+    std::vector<DataComponentInterpretation::DataComponentInterpretation>
+      interpretation(dim,
+                     DataComponentInterpretation::component_is_part_of_vector);
     data_out.add_data_vector(mpm.velocity_new,
                              std::vector<std::string>(dim, "velocity"),
                              DataOut<dim>::type_dof_data,
@@ -219,15 +233,17 @@ namespace impm
                              std::vector<std::string>(dim, "nodal_mass"),
                              DataOut<dim>::type_dof_data,
                              interpretation);
-    const auto    &tria = grid.get_triangulation();
-    Vector<float>  level(tria.n_active_cells()), rank(tria.n_active_cells());
+    const auto   &tria = grid.get_triangulation();
+    Vector<float> level(tria.n_active_cells()), rank(tria.n_active_cells());
     for (const auto &cell : tria.active_cell_iterators())
       if (cell->is_locally_owned())
         {
           level[cell->active_cell_index()] = cell->level();
           rank[cell->active_cell_index()]  = cell->subdomain_id();
         }
-    data_out.add_data_vector(level, "refinement_level", DataOut<dim>::type_cell_data);
+    data_out.add_data_vector(level,
+                             "refinement_level",
+                             DataOut<dim>::type_cell_data);
     data_out.add_data_vector(rank, "rank", DataOut<dim>::type_cell_data);
     data_out.build_patches(grid.mapping);
     write_pieces_and_record(directory, base, communicator, data_out);
@@ -238,7 +254,7 @@ namespace impm
   OutputWriter<dim>::write(const double               time,
                            const BackgroundGrid<dim> &grid,
                            const MaterialPoints<dim> &points,
-                           const ExplicitMPM<dim> &   mpm)
+                           const ExplicitMPM<dim>    &mpm)
   {
     const std::string number = Utilities::int_to_string(counter++, 5);
     write_particles("particles_" + number, points);
@@ -248,9 +264,11 @@ namespace impm
     collective_write(communicator, [&]() {
       if (Utilities::MPI::this_mpi_process(communicator) != 0)
         return;
-      write_file_atomically(directory + "/particles.pvd", [&](std::ostream &out) {
-        DataOutBase::write_pvd_record(out, particle_records);
-      });
+      write_file_atomically(directory + "/particles.pvd",
+                            [&](std::ostream &out) {
+                              DataOutBase::write_pvd_record(out,
+                                                            particle_records);
+                            });
       write_file_atomically(directory + "/grid.pvd", [&](std::ostream &out) {
         DataOutBase::write_pvd_record(out, grid_records);
       });

@@ -4,13 +4,13 @@
 
 #include <sstream>
 
-namespace impm
-{
+namespace impm {
   std::string
   parameter_error_message(const std::exception &exc)
   {
     std::string message;
-    if (const auto *deal_exc = dynamic_cast<const dealii::ExceptionBase *>(&exc))
+    if (const auto *deal_exc =
+          dynamic_cast<const dealii::ExceptionBase *>(&exc))
       {
         std::ostringstream info;
         deal_exc->print_info(info);
@@ -47,7 +47,7 @@ namespace impm
     std::string        value = fallback;
     while (std::getline(in, line))
       {
-        line = line.substr(0, line.find('#'));
+        line                = line.substr(0, line.find('#'));
         std::string trimmed = dealii::Utilities::trim(line);
         if (trimmed.rfind("subsection", 0) == 0)
           ++depth;
@@ -74,8 +74,9 @@ namespace impm
                        "' is not of the form 'Subsection/Name=value'.");
     const std::vector<std::string> path =
       dealii::Utilities::split_string_list(assignment.substr(0, eq), '/');
-    const std::string value = dealii::Utilities::trim(assignment.substr(eq + 1));
-    unsigned int      entered = 0;
+    const std::string value =
+      dealii::Utilities::trim(assignment.substr(eq + 1));
+    unsigned int entered = 0;
     try
       {
         for (; entered + 1 < path.size(); ++entered)
@@ -86,15 +87,17 @@ namespace impm
       {
         for (; entered > 0; --entered)
           prm.leave_subsection();
-        throw InputError("--set '" + assignment + "': no parameter '" +
-                         assignment.substr(0, eq) +
-                         "' is declared (impm --print-parameters lists them all).");
+        throw InputError(
+          "--set '" + assignment + "': no parameter '" +
+          assignment.substr(0, eq) +
+          "' is declared (impm --print-parameters lists them all).");
       }
     catch (const std::exception &exc)
       {
         for (; entered > 0; --entered)
           prm.leave_subsection();
-        throw InputError("--set '" + assignment + "': " + parameter_error_message(exc));
+        throw InputError("--set '" + assignment +
+                         "': " + parameter_error_message(exc));
       }
     for (; entered > 0; --entered)
       prm.leave_subsection();

@@ -7,10 +7,8 @@
 
 #include <limits>
 
-namespace impm
-{
-  namespace
-  {
+namespace impm {
+  namespace {
     const char *axis_names[] = {"x", "y", "z"};
   }
 
@@ -23,11 +21,13 @@ namespace impm
       {
         if (item.empty())
           continue;
-        const std::vector<std::string> coordinates = Utilities::split_string_list(item, ',');
+        const std::vector<std::string> coordinates =
+          Utilities::split_string_list(item, ',');
         if (coordinates.size() != dim)
-          throw InputError(parameter + " = " + text + ": the point <" + item + "> has " +
-                           std::to_string(coordinates.size()) + " coordinates; Dimension = " +
-                           std::to_string(dim) + " needs " + std::to_string(dim) +
+          throw InputError(parameter + " = " + text + ": the point <" + item +
+                           "> has " + std::to_string(coordinates.size()) +
+                           " coordinates; Dimension = " + std::to_string(dim) +
+                           " needs " + std::to_string(dim) +
                            " per point, points separated by ';'.");
         Point<dim> p;
         for (unsigned int d = 0; d < dim; ++d)
@@ -37,8 +37,8 @@ namespace impm
             }
           catch (...)
             {
-              throw InputError(parameter + " = " + text + ": <" + coordinates[d] +
-                               "> is not a number.");
+              throw InputError(parameter + " = " + text + ": <" +
+                               coordinates[d] + "> is not a number.");
             }
         result.push_back(p);
       }
@@ -67,7 +67,8 @@ namespace impm
         const double m     = props[Props::mass];
         for (unsigned int d = 0; d < dim; ++d)
           {
-            v[0] += 0.5 * m * props[Props::velocity + d] * props[Props::velocity + d];
+            v[0] +=
+              0.5 * m * props[Props::velocity + d] * props[Props::velocity + d];
             v[2 + d] += m * props[Props::velocity + d];
           }
         v[1] += 0.5 * props[Props::volume] *
@@ -81,7 +82,7 @@ namespace impm
   template <int dim>
   PointDisplacementPostprocessor<dim>::PointDisplacementPostprocessor(
     const std::vector<Point<dim>> &points)
-    : requested(points)
+      : requested(points)
   {}
 
   template <int dim>
@@ -91,38 +92,46 @@ namespace impm
     std::vector<std::string> names;
     for (unsigned int i = 0; i < requested.size(); ++i)
       for (unsigned int d = 0; d < dim; ++d)
-        names.push_back("displacement_" + std::to_string(i) + "_" + axis_names[d]);
+        names.push_back("displacement_" + std::to_string(i) + "_" +
+                        axis_names[d]);
     return names;
   }
 
   template <int dim>
   void
-  PointDisplacementPostprocessor<dim>::initialize(const SimulationState<dim> &state)
+  PointDisplacementPostprocessor<dim>::initialize(
+    const SimulationState<dim> &state)
   {
     using Props = ParticleProperties<dim>;
     tracked_ids.clear();
     for (const Point<dim> &target : requested)
       {
-        // Nearest initial position; ties go to the smallest id on any rank count.
-        std::pair<double, types::particle_index> best(std::numeric_limits<double>::max(), 0);
+        // Nearest initial position; ties go to the smallest id on any rank
+        // count.
+        std::pair<double, types::particle_index> best(
+          std::numeric_limits<double>::max(),
+          0);
         for (const auto &particle : state.points.handler)
           {
             const auto props = particle.get_properties();
             Point<dim> initial;
             for (unsigned int d = 0; d < dim; ++d)
               initial[d] = props[Props::initial_position + d];
-            const std::pair<double, types::particle_index> candidate(initial.distance(target),
-                                                                     particle.get_id());
+            const std::pair<double, types::particle_index> candidate(
+              initial.distance(target),
+              particle.get_id());
             best = std::min(best, candidate);
           }
-        const auto all = Utilities::MPI::all_gather(state.grid.communicator, best);
+        const auto all =
+          Utilities::MPI::all_gather(state.grid.communicator, best);
         tracked_ids.push_back(std::min_element(all.begin(), all.end())->second);
       }
   }
 
   template <int dim>
   std::vector<double>
-  PointDisplacementPostprocessor<dim>::values(const SimulationState<dim> &state) const
+  PointDisplacementPostprocessor<dim>::values(
+    const SimulationState<dim> &state) const
   {
     using Props = ParticleProperties<dim>;
     std::vector<double> v(dim * tracked_ids.size(), 0.0);
@@ -132,7 +141,8 @@ namespace impm
           {
             const auto props = particle.get_properties();
             for (unsigned int d = 0; d < dim; ++d)
-              v[dim * i + d] = particle.get_location()[d] - props[Props::initial_position + d];
+              v[dim * i + d] =
+                particle.get_location()[d] - props[Props::initial_position + d];
           }
     // A tracked point that left through an open face reads 0.
     Utilities::MPI::sum(v, state.grid.communicator, v);
@@ -144,26 +154,31 @@ namespace impm
   Postprocessors<dim>::declare_parameters(ParameterHandler &prm)
   {
     prm.enter_subsection("Postprocess");
-    prm.declare_entry("Output interval",
-                      "0.1",
-                      Patterns::Double(0),
-                      "Simulated time (s) between two outputs (statistics.csv rows and "
-                      "VTU files), > 0. The initial state and the end time are always written.");
-    prm.declare_entry("Output format",
-                      "vtu",
-                      Patterns::Selection("vtu|none"),
-                      "vtu: particles_NNNNN.pvtu and grid_NNNNN.pvtu with particles.pvd and "
-                      "grid.pvd for ParaView; none: only statistics.csv.");
-    prm.declare_entry("List of postprocessors",
-                      "",
-                      Patterns::MultipleSelection("energy|point displacement"),
-                      "Comma list of postprocessors that add columns to statistics.csv.");
+    prm.declare_entry(
+      "Output interval",
+      "0.1",
+      Patterns::Double(0),
+      "Simulated time (s) between two outputs (statistics.csv rows and "
+      "VTU files), > 0. The initial state and the end time are always "
+      "written.");
+    prm.declare_entry(
+      "Output format",
+      "vtu",
+      Patterns::Selection("vtu|none"),
+      "vtu: particles_NNNNN.pvtu and grid_NNNNN.pvtu with particles.pvd and "
+      "grid.pvd for ParaView; none: only statistics.csv.");
+    prm.declare_entry(
+      "List of postprocessors",
+      "",
+      Patterns::MultipleSelection("energy|point displacement"),
+      "Comma list of postprocessors that add columns to statistics.csv.");
     prm.enter_subsection("Point displacement");
-    prm.declare_entry("Points",
-                      "",
-                      Patterns::Anything(),
-                      "Initial positions 'x[,y[,z]]; ...' whose nearest material points are "
-                      "tracked; columns displacement_<i>_<x|y|z>.");
+    prm.declare_entry(
+      "Points",
+      "",
+      Patterns::Anything(),
+      "Initial positions 'x[,y[,z]]; ...' whose nearest material points are "
+      "tracked; columns displacement_<i>_<x|y|z>.");
     prm.leave_subsection();
     prm.leave_subsection();
   }
@@ -175,23 +190,28 @@ namespace impm
     prm.enter_subsection("Postprocess");
     output_interval = prm.get_double("Output interval");
     if (!(output_interval > 0))
-      throw InputError("Postprocess/Output interval = " + prm.get("Output interval") +
-                       " is not allowed: it must be > 0.");
+      throw InputError(
+        "Postprocess/Output interval = " + prm.get("Output interval") +
+        " is not allowed: it must be > 0.");
     output_format = prm.get("Output format");
     postprocessors.clear();
-    for (const std::string &name : Utilities::split_string_list(prm.get("List of postprocessors")))
+    for (const std::string &name :
+         Utilities::split_string_list(prm.get("List of postprocessors")))
       if (name == "energy")
         postprocessors.push_back(std::make_unique<EnergyPostprocessor<dim>>());
       else if (name == "point displacement")
         {
           prm.enter_subsection("Point displacement");
           const auto points =
-            parse_point_list<dim>(prm.get("Points"), "Postprocess/Point displacement/Points");
+            parse_point_list<dim>(prm.get("Points"),
+                                  "Postprocess/Point displacement/Points");
           prm.leave_subsection();
           if (points.empty())
-            throw InputError("Postprocess/List of postprocessors names 'point displacement' "
-                             "but Postprocess/Point displacement/Points is empty.");
-          postprocessors.push_back(std::make_unique<PointDisplacementPostprocessor<dim>>(points));
+            throw InputError(
+              "Postprocess/List of postprocessors names 'point displacement' "
+              "but Postprocess/Point displacement/Points is empty.");
+          postprocessors.push_back(
+            std::make_unique<PointDisplacementPostprocessor<dim>>(points));
         }
     prm.leave_subsection();
   }
@@ -226,11 +246,11 @@ namespace impm
     return v;
   }
 
-#define IMPM_INSTANTIATE(dim)                                                            \
-  template class EnergyPostprocessor<dim>;                                               \
-  template class PointDisplacementPostprocessor<dim>;                                    \
-  template class Postprocessors<dim>;                                                    \
-  template std::vector<Point<dim>> parse_point_list<dim>(const std::string &,            \
+#define IMPM_INSTANTIATE(dim)                                                 \
+  template class EnergyPostprocessor<dim>;                                    \
+  template class PointDisplacementPostprocessor<dim>;                         \
+  template class Postprocessors<dim>;                                         \
+  template std::vector<Point<dim>> parse_point_list<dim>(const std::string &, \
                                                          const std::string &);
   IMPM_INSTANTIATE(1)
   IMPM_INSTANTIATE(2)

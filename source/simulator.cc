@@ -5,23 +5,21 @@
 #include <impm/parameter_tools.h>
 #include <impm/simulator.h>
 
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
+#include <unistd.h>
 
-namespace impm
-{
-  namespace
-  {
+namespace impm {
+  namespace {
     double
     wall_clock()
     {
-      return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      return std::chrono::duration<double>(
+               std::chrono::steady_clock::now().time_since_epoch())
         .count();
     }
 
@@ -48,27 +46,33 @@ namespace impm
                       "2",
                       Patterns::Integer(1, 3),
                       "Space dimension of the run: 1, 2 or 3.");
-    prm.declare_entry("Method",
-                      "explicit",
-                      Patterns::Selection("explicit"),
-                      "explicit: the explicit MPM for solids (seed 2 section 2).");
+    prm.declare_entry(
+      "Method",
+      "explicit",
+      Patterns::Selection("explicit"),
+      "explicit: the explicit MPM for solids (seed 2 section 2).");
     prm.declare_entry("Mode",
                       "simulate",
                       Patterns::Selection("simulate"),
                       "simulate: run the time loop to End time.");
-    prm.declare_entry("End time", "1", Patterns::Double(0), "Simulated end time (s), > 0.");
-    prm.declare_entry("Output directory",
-                      "output",
-                      Patterns::DirectoryName(),
-                      "Folder for statistics.csv and the VTU files, relative to the "
-                      "working directory; created when missing. --output-directory "
-                      "overrides it.");
+    prm.declare_entry("End time",
+                      "1",
+                      Patterns::Double(0),
+                      "Simulated end time (s), > 0.");
+    prm.declare_entry(
+      "Output directory",
+      "output",
+      Patterns::DirectoryName(),
+      "Folder for statistics.csv and the VTU files, relative to the "
+      "working directory; created when missing. --output-directory "
+      "overrides it.");
     prm.enter_subsection("Gravity");
-    prm.declare_entry("Vector",
-                      dim == 1 ? "0" : (dim == 2 ? "0, -9.81" : "0, -9.81, 0"),
-                      Patterns::List(Patterns::Double(), dim, dim),
-                      "Gravitational acceleration (m/s^2), Dimension components. y is up "
-                      "in 2D and 3D.");
+    prm.declare_entry(
+      "Vector",
+      dim == 1 ? "0" : (dim == 2 ? "0, -9.81" : "0, -9.81, 0"),
+      Patterns::List(Patterns::Double(), dim, dim),
+      "Gravitational acceleration (m/s^2), Dimension components. y is up "
+      "in 2D and 3D.");
     prm.leave_subsection();
 
     BackgroundGrid<dim>::declare_parameters(prm);
@@ -79,13 +83,13 @@ namespace impm
   }
 
   template <int dim>
-  Simulator<dim>::Simulator(ParameterHandler & prm,
+  Simulator<dim>::Simulator(ParameterHandler  &prm,
                             const std::string &input_directory,
                             MPI_Comm           communicator,
-                            std::ostream &     progress_stream)
-    : grid(communicator)
-    , communicator(communicator)
-    , progress_stream(progress_stream)
+                            std::ostream      &progress_stream)
+      : grid(communicator)
+      , communicator(communicator)
+      , progress_stream(progress_stream)
   {
     end_time = prm.get_double("End time");
     require_positive("End time", end_time);
@@ -120,21 +124,29 @@ namespace impm
         std::error_code code;
         std::filesystem::create_directories(output_directory, code);
         if (code || !std::filesystem::is_directory(output_directory))
-          error = "cannot create the output directory " + output_directory + ": " + code.message();
+          error = "cannot create the output directory " + output_directory +
+                  ": " + code.message();
       }
     error = Utilities::MPI::broadcast(communicator, error, 0);
     if (!error.empty())
       throw OutputError(error);
 
-    std::vector<std::string> columns = {"time", "step", "dt", "n_particles", "n_cells", "wall_time",
+    std::vector<std::string> columns = {"time",
+                                        "step",
+                                        "dt",
+                                        "n_particles",
+                                        "n_cells",
+                                        "wall_time",
                                         "n_removed"};
     for (const auto &c : postprocessors.column_names())
       columns.push_back(c);
-    statistics = std::make_unique<StatisticsFile>(output_directory + "/statistics.csv",
-                                                  columns,
-                                                  communicator);
+    statistics =
+      std::make_unique<StatisticsFile>(output_directory + "/statistics.csv",
+                                       columns,
+                                       communicator);
     if (postprocessors.output_format == "vtu")
-      writer = std::make_unique<OutputWriter<dim>>(output_directory, communicator);
+      writer =
+        std::make_unique<OutputWriter<dim>>(output_directory, communicator);
     is_set_up = true;
   }
 
@@ -144,13 +156,14 @@ namespace impm
   {
     // Nodal fields for the grid output: the P2G of the present state.
     mpm->particle_to_grid();
-    std::vector<double> row = {time,
-                               static_cast<double>(step),
-                               dt,
-                               static_cast<double>(points.handler.n_global_particles()),
-                               static_cast<double>(grid.get_triangulation().n_global_active_cells()),
-                               wall_clock() - start_wall_time,
-                               static_cast<double>(points.n_removed())};
+    std::vector<double> row = {
+      time,
+      static_cast<double>(step),
+      dt,
+      static_cast<double>(points.handler.n_global_particles()),
+      static_cast<double>(grid.get_triangulation().n_global_active_cells()),
+      wall_clock() - start_wall_time,
+      static_cast<double>(points.n_removed())};
     for (const double v : postprocessors.values({grid, points, time}))
       row.push_back(v);
     statistics->add_row(row);
@@ -169,29 +182,41 @@ namespace impm
     if (!is_set_up)
       setup();
     const bool root = Utilities::MPI::this_mpi_process(communicator) == 0;
-    const bool live = root && &progress_stream == &std::cout && isatty(STDOUT_FILENO);
+    const bool live =
+      root && &progress_stream == &std::cout && isatty(STDOUT_FILENO);
 
     const auto n_particles = points.handler.n_global_particles();
     if (root)
-      progress_stream << "impm: " << dim << "D explicit MPM (" << time_stepping.scheme << "), "
-                      << n_particles << " material points, "
-                      << grid.get_triangulation().n_global_active_cells() << " cells, "
-                      << Utilities::MPI::n_mpi_processes(communicator) << " MPI rank(s), to t = "
-                      << end_time << " s; output in " << output_directory << std::endl;
+      progress_stream << "impm: " << dim << "D explicit MPM ("
+                      << time_stepping.scheme << "), " << n_particles
+                      << " material points, "
+                      << grid.get_triangulation().n_global_active_cells()
+                      << " cells, "
+                      << Utilities::MPI::n_mpi_processes(communicator)
+                      << " MPI rank(s), to t = " << end_time << " s; output in "
+                      << output_directory << std::endl;
 
     write_output();
-    double       next_output      = time + postprocessors.output_interval;
-    const double loop_start       = wall_clock();
-    double       last_progress    = loop_start;
-    double       next_progress_t  = 0.05 * end_time;
-    const double time_tolerance   = 1e-12 * end_time;
+    double       next_output     = time + postprocessors.output_interval;
+    const double loop_start      = wall_clock();
+    double       last_progress   = loop_start;
+    double       next_progress_t = 0.05 * end_time;
+    const double time_tolerance  = 1e-12 * end_time;
 
     while (time < end_time - time_tolerance)
       {
-        dt = std::min(time_stepping.time_step(grid, points, material), end_time - time);
+        dt = std::min(time_stepping.time_step(grid, points, material),
+                      end_time - time);
         try
           {
-            mpm->step(dt, time);
+            if (!(dt > 0) || !std::isfinite(dt) || time + dt == time)
+              throw RunFailure(
+                "the time step dt = " + Utilities::to_string(dt) + " at time " +
+                Utilities::to_string(time) + " (step " + std::to_string(step) +
+                ") is not positive, finite and large enough to advance time.");
+            mpm->step(parse_stress_update_scheme(time_stepping.scheme),
+                      dt,
+                      time);
           }
         catch (const RunFailure &)
           {
@@ -205,7 +230,8 @@ namespace impm
         ++step;
         particle_steps += n_particles;
 
-        const bool output_now = time >= next_output - time_tolerance || time >= end_time - time_tolerance;
+        const bool output_now = time >= next_output - time_tolerance ||
+                                time >= end_time - time_tolerance;
         if (output_now)
           {
             write_output();
@@ -214,17 +240,21 @@ namespace impm
           }
 
         const double now = wall_clock();
-        if (root && ((live && now - last_progress > 0.2) || (!live && time >= next_progress_t) ||
+        if (root && ((live && now - last_progress > 0.2) ||
+                     (!live && time >= next_progress_t) ||
                      time >= end_time - time_tolerance))
           {
             const double elapsed = now - loop_start;
-            const double left    = elapsed * (end_time - time) / std::max(time, 1e-300);
+            const double left =
+              elapsed * (end_time - time) / std::max(time, 1e-300);
             std::ostringstream line;
-            line << "step " << step << "  t = " << std::setprecision(4) << time << " / " << end_time
-                 << " s  dt = " << std::setprecision(3) << dt << "  solver it. -  particles "
+            line << "step " << step << "  t = " << std::setprecision(4) << time
+                 << " / " << end_time << " s  dt = " << std::setprecision(3)
+                 << dt << "  solver it. -  particles "
                  << points.handler.n_global_particles() << "  cells "
-                 << grid.get_triangulation().n_global_active_cells() << "  wall "
-                 << format_seconds(elapsed) << "  left " << format_seconds(left);
+                 << grid.get_triangulation().n_global_active_cells()
+                 << "  wall " << format_seconds(elapsed) << "  left "
+                 << format_seconds(left);
             if (live)
               progress_stream << '\r' << line.str() << "   " << std::flush;
             else
@@ -239,13 +269,16 @@ namespace impm
       {
         if (live)
           progress_stream << '\n';
-        const double rate = particle_steps / std::max(stepping_wall_time, 1e-300) /
+        const double rate = particle_steps /
+                            std::max(stepping_wall_time, 1e-300) /
                             Utilities::MPI::n_mpi_processes(communicator);
-        progress_stream << "impm: done, " << step << " steps in " << format_seconds(stepping_wall_time)
-                        << " (" << std::setprecision(4) << rate / 1e6
+        progress_stream << "impm: done, " << step << " steps in "
+                        << format_seconds(stepping_wall_time) << " ("
+                        << std::setprecision(4) << rate / 1e6
                         << " million particle-steps/s per core)";
         if (points.n_removed() > 0)
-          progress_stream << ", " << points.n_removed() << " material points left through open boundaries";
+          progress_stream << ", " << points.n_removed()
+                          << " material points left through open boundaries";
         progress_stream << std::endl;
       }
   }

@@ -13,34 +13,35 @@ template <int dim>
 void
 check()
 {
-  using Props = impm::ParticleProperties<dim>;
-  const double g  = 9.81;
-  const double dt = 2e-4;
+  using Props           = impm::ParticleProperties<dim>;
+  const double       g  = 9.81;
+  const double       dt = 2e-4;
   std::ostringstream prm;
-  prm << "set Dimension = " << dim << "\n"
-      << "set End time = 0.1\n"
-      << "subsection Grid\n"
-      << "  set Lower corner = " << (dim == 2 ? "0,0" : "0,0,0") << "\n"
-      << "  set Upper corner = " << (dim == 2 ? "1,1" : "1,1,1") << "\n"
-      << "  set Cell size = " << (dim == 2 ? 0.05 : 0.1) << "\n"
-      << "end\n"
-      << "subsection Material\n"
-      << "  set Young's modulus = 1e6\n"
-      << "  set Poisson's ratio = 0.3\n"
-      << "end\n"
-      << "subsection Material points\n"
-      << "  subsection Region\n"
-      << "    set Function expression = (x > 0.3 && x < 0.7 && y > 0.6 && y < 0.9"
-      << (dim == 3 ? " && z > 0.3 && z < 0.7" : "") << ") ? 1 : 0\n"
-      << "  end\n"
-      << "end\n"
-      << "subsection Time stepping\n"
-      << "  set Fixed time step = " << dt << "\n"
-      << "end\n"
-      << "subsection Postprocess\n"
-      << "  set Output format = none\n"
-      << "  set Output interval = 0.1\n"
-      << "end\n";
+  prm
+    << "set Dimension = " << dim << "\n"
+    << "set End time = 0.1\n"
+    << "subsection Grid\n"
+    << "  set Lower corner = " << (dim == 2 ? "0,0" : "0,0,0") << "\n"
+    << "  set Upper corner = " << (dim == 2 ? "1,1" : "1,1,1") << "\n"
+    << "  set Cell size = " << (dim == 2 ? 0.05 : 0.1) << "\n"
+    << "end\n"
+    << "subsection Material\n"
+    << "  set Young's modulus = 1e6\n"
+    << "  set Poisson's ratio = 0.3\n"
+    << "end\n"
+    << "subsection Material points\n"
+    << "  subsection Region\n"
+    << "    set Function expression = (x > 0.3 && x < 0.7 && y > 0.6 && y < 0.9"
+    << (dim == 3 ? " && z > 0.3 && z < 0.7" : "") << ") ? 1 : 0\n"
+    << "  end\n"
+    << "end\n"
+    << "subsection Time stepping\n"
+    << "  set Fixed time step = " << dt << "\n"
+    << "end\n"
+    << "subsection Postprocess\n"
+    << "  set Output format = none\n"
+    << "  set Output interval = 0.1\n"
+    << "end\n";
   std::ostringstream progress;
   auto               sim = make_simulator<dim>(prm.str(), "run", progress);
   sim->setup();
@@ -59,24 +60,27 @@ check()
           }
       }
     M = Utilities::MPI::sum(M, MPI_COMM_WORLD);
-    return std::make_tuple(M,
-                           Tensor<1, dim>(Utilities::MPI::sum(moment, MPI_COMM_WORLD) / M),
-                           Tensor<1, dim>(Utilities::MPI::sum(momentum, MPI_COMM_WORLD)));
+    return std::make_tuple(
+      M,
+      Tensor<1, dim>(Utilities::MPI::sum(moment, MPI_COMM_WORLD) / M),
+      Tensor<1, dim>(Utilities::MPI::sum(momentum, MPI_COMM_WORLD)));
   };
   const auto [M, y0, p0] = centre_of_mass();
   sim->run();
   const auto [M1, y1, p1] = centre_of_mass();
-  const double t = sim->time;
+  const double t          = sim->time;
 
   Tensor<1, dim> expected_momentum;
-  expected_momentum[1] = -M * g * t;
+  expected_momentum[1]           = -M * g * t;
   Tensor<1, dim> expected_centre = y0;
   expected_centre[1] -= g * t * t / 2 + g * t * dt / 2;
 
   deallog << dim << "D: " << sim->step << " steps to t = " << t << std::endl;
-  deallog << "  mass unchanged: " << yes_no(std::abs(M1 - M) < 1e-14 * M) << std::endl;
+  deallog << "  mass unchanged: " << yes_no(std::abs(M1 - M) < 1e-14 * M)
+          << std::endl;
   deallog << "  momentum = -M g t to 1e-12: "
-          << yes_no((p1 - expected_momentum).norm() < 1e-12 * M * g * t) << std::endl;
+          << yes_no((p1 - expected_momentum).norm() < 1e-12 * M * g * t)
+          << std::endl;
   deallog << "  centre of mass = y0 - g t^2/2 - g t dt/2 to 1e-10 m: "
           << yes_no((y1 - expected_centre).norm() < 1e-10) << std::endl;
   deallog << "  O(dt) offset from y0 - g t^2/2, relative to g t dt/2: "

@@ -29,7 +29,8 @@ check(const unsigned int refinement_levels)
       << "  set Cell size = 0.25\n"
       << "  subsection Boundary\n";
   for (const char *face : {"Left", "Right", "Bottom", "Top", "Front", "Back"})
-    if (dim == 3 || (std::string(face) != "Front" && std::string(face) != "Back"))
+    if (dim == 3 ||
+        (std::string(face) != "Front" && std::string(face) != "Back"))
       prm << "    set " << face << " = free\n";
   prm << "  end\n"
       << "  subsection Static refinement\n"
@@ -78,17 +79,19 @@ check(const unsigned int refinement_levels)
   // The vector component of each dof, from the FE.
   std::vector<unsigned char> component(sim->grid.dof_handler.n_dofs(), 0);
   {
-    std::vector<types::global_dof_index> indices(sim->grid.fe.n_dofs_per_cell());
+    std::vector<types::global_dof_index> indices(
+      sim->grid.fe.n_dofs_per_cell());
     for (const auto &cell : sim->grid.dof_handler.active_cell_iterators())
       if (!cell->is_artificial())
         {
           cell->get_dof_indices(indices);
           for (unsigned int k = 0; k < indices.size(); ++k)
-            component[indices[k]] = sim->grid.fe.system_to_component_index(k).first;
+            component[indices[k]] =
+              sim->grid.fe.system_to_component_index(k).first;
         }
   }
   Tensor<1, dim> total_force;
-  double         force_scale = 0;  // sum of |nodal force| components
+  double         force_scale = 0; // sum of |nodal force| components
   for (const auto i : sim->grid.locally_owned_dofs)
     {
       const unsigned int c = component[i];
@@ -103,7 +106,8 @@ check(const unsigned int refinement_levels)
   total_force    = Utilities::MPI::sum(total_force, MPI_COMM_WORLD);
   force_scale    = Utilities::MPI::sum(force_scale, MPI_COMM_WORLD);
   // The internal forces cancel: total force = M g.
-  const Tensor<1, dim> internal_force = total_force - particle_mass * sim->gravity;
+  const Tensor<1, dim> internal_force =
+    total_force - particle_mass * sim->gravity;
 
   const double dt = 1e-3;
   mpm.update_grid(dt, 0);
@@ -120,24 +124,31 @@ check(const unsigned int refinement_levels)
     new_momentum - particle_momentum - dt * particle_mass * sim->gravity;
 
   // Round-off bound of sums over N particle contributions: N machine epsilons.
-  const double n_particles    = sim->points.handler.n_global_particles();
-  const double round_off      = n_particles * std::numeric_limits<double>::epsilon();
-  const double momentum_scale = particle_mass * 1.0;  // |v_p| <= 1
+  const double n_particles = sim->points.handler.n_global_particles();
+  const double round_off = n_particles * std::numeric_limits<double>::epsilon();
+  const double momentum_scale = particle_mass * 1.0; // |v_p| <= 1
   deallog << dim << "D, static refinement levels " << refinement_levels << ": "
           << sim->points.handler.n_global_particles() << " particles, "
-          << sim->grid.get_triangulation().n_global_active_cells() << " cells, grid has hanging nodes: "
-          << yes_no(Utilities::MPI::sum(sim->grid.hanging_node_constraints.n_constraints(),
-                                        MPI_COMM_WORLD) > 0)
+          << sim->grid.get_triangulation().n_global_active_cells()
+          << " cells, grid has hanging nodes: "
+          << yes_no(Utilities::MPI::sum(
+                      sim->grid.hanging_node_constraints.n_constraints(),
+                      MPI_COMM_WORLD) > 0)
           << std::endl;
   deallog << "  nodal mass = particle mass to round-off: "
-          << yes_no(std::abs(nodal_mass - particle_mass) < round_off * particle_mass) << std::endl;
+          << yes_no(std::abs(nodal_mass - particle_mass) <
+                    round_off * particle_mass)
+          << std::endl;
   deallog << "  nodal momentum = particle momentum to round-off: "
-          << yes_no((nodal_momentum - particle_momentum).norm() < round_off * momentum_scale)
+          << yes_no((nodal_momentum - particle_momentum).norm() <
+                    round_off * momentum_scale)
           << std::endl;
   deallog << "  internal forces sum to zero to round-off: "
-          << yes_no(internal_force.norm() < round_off * force_scale) << std::endl;
+          << yes_no(internal_force.norm() < round_off * force_scale)
+          << std::endl;
   deallog << "  G2P momentum change = dt M g to round-off: "
-          << yes_no(momentum_change_error.norm() < round_off * momentum_scale) << std::endl;
+          << yes_no(momentum_change_error.norm() < round_off * momentum_scale)
+          << std::endl;
 }
 
 int

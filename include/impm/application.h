@@ -1,19 +1,16 @@
 #pragma once
 
 #include <mpi.h>
-
 #include <ostream>
 #include <string>
 #include <vector>
 
-namespace impm
-{
+namespace impm {
   /**
    * The `impm` command line of INTERFACE.md:
    *
-   *   impm PARAMETER_FILE [--set 'Subsection/Name=value']... [--output-directory DIR]
-   *   impm --print-parameters
-   *   impm --version
+   *   impm PARAMETER_FILE [--set 'Subsection/Name=value']...
+   * [--output-directory DIR] impm --print-parameters impm --version
    *
    * Runs everything and returns the exit status (0 success, 1 bad input,
    * 2 run failed, 3 output not written). Progress goes to @p out, errors to
@@ -22,6 +19,6 @@ namespace impm
   int
   run_application(const std::vector<std::string> &arguments,
                   MPI_Comm                        communicator,
-                  std::ostream &                  out,
-                  std::ostream &                  err);
+                  std::ostream                   &out,
+                  std::ostream                   &err);
 } // namespace impm

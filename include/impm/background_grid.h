@@ -6,21 +6,18 @@
 #include <deal.II/base/parsed_function.h>
 #include <deal.II/base/point.h>
 
-#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/lac/affine_constraints.h>
 
+#include <deal.II/dofs/dof_handler.h>
 #include <deal.II/fe/fe_system.h>
 #include <deal.II/fe/mapping_cartesian.h>
-
 #include <deal.II/grid/tria.h>
-
-#include <deal.II/lac/affine_constraints.h>
 
 #include <array>
 #include <memory>
 #include <string>
 
-namespace impm
-{
+namespace impm {
   using namespace dealii;
 
   /// The boundary types of INTERFACE.md, one per face of the box.
@@ -101,24 +98,23 @@ namespace impm
     std::unique_ptr<Triangulation<dim>> triangulation;
 
   public:
-    Point<dim>                          lower_corner;
-    Point<dim>                          upper_corner;
-    double                              cell_size = 0;
-    std::array<unsigned int, dim>       n_cells_per_direction;
-    std::array<BoundaryType, 2 * dim>   boundary_types;
-    unsigned int                        static_refinement_levels = 0;
-    Functions::ParsedFunction<dim>      static_refinement_region;
-    MappingCartesian<dim>               mapping;
-    FESystem<dim>                       fe;
-    DoFHandler<dim>                     dof_handler;
-    IndexSet                            locally_owned_dofs;
-    IndexSet                            locally_relevant_dofs;
+    Point<dim>                        lower_corner;
+    Point<dim>                        upper_corner;
+    double                            cell_size = 0;
+    std::array<unsigned int, dim>     n_cells_per_direction;
+    std::array<BoundaryType, 2 * dim> boundary_types;
+    unsigned int                      static_refinement_levels = 0;
+    Functions::ParsedFunction<dim>    static_refinement_region;
+    MappingCartesian<dim>             mapping;
+    FESystem<dim>                     fe;
+    DoFHandler<dim>                   dof_handler;
+    IndexSet                          locally_owned_dofs;
+    IndexSet                          locally_relevant_dofs;
     /// Hanging nodes only: condenses P2G contributions onto master nodes.
-    AffineConstraints<double>           hanging_node_constraints;
+    AffineConstraints<double> hanging_node_constraints;
     /// Hanging nodes and the velocity conditions of the walls.
-    AffineConstraints<double>           velocity_constraints;
+    AffineConstraints<double> velocity_constraints;
     /// local_dof[v][c]: cell-local dof of vertex v, component c.
     std::array<std::array<unsigned int, dim>, vertices_per_cell> local_dof;
-
   };
 } // namespace impm

@@ -8,8 +8,7 @@
 
 #include <string>
 
-namespace impm
-{
+namespace impm {
   using namespace dealii;
 
   /**
@@ -36,16 +35,16 @@ namespace impm
     double
     critical_time_step(const BackgroundGrid<dim> &grid,
                        const MaterialPoints<dim> &points,
-                       const LinearElastic<dim> & material) const;
+                       const LinearElastic<dim>  &material) const;
 
     /// The step to take: fixed, or CFL x critical, capped by the maximum.
     double
     time_step(const BackgroundGrid<dim> &grid,
               const MaterialPoints<dim> &points,
-              const LinearElastic<dim> & material) const;
+              const LinearElastic<dim>  &material) const;
 
-    std::string scheme  = "USL";
-    std::string formula = "original";
+    std::string scheme            = "USL";
+    std::string formula           = "original";
     double      cfl_number        = 0.5;
     double      maximum_time_step = 0;
     double      fixed_time_step   = 0;

@@ -3,8 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace impm
-{
+namespace impm {
   /**
    * Bad input: an unreadable file, an unknown parameter, a value out of range
    * or inconsistent with others. The program exits with status 1.
@@ -35,8 +34,7 @@ namespace impm
   };
 
   /// Exit codes of INTERFACE.md.
-  namespace ExitCode
-  {
+  namespace ExitCode {
     constexpr int success      = 0;
     constexpr int bad_input    = 1;
     constexpr int run_failed   = 2;

@@ -8,12 +8,24 @@
 #include <impm/linear_elastic.h>
 #include <impm/material_points.h>
 
-namespace impm
-{
+namespace impm {
   using namespace dealii;
 
+  /// When the particle stress is updated within a step (seed 2 section 2, Fig.
+  /// 2).
+  enum class StressUpdateScheme
+  {
+    USF, ///< update stress first: from the grid velocity of the P2G momentum
+    USL, ///< update stress last: from the updated grid velocity
+    MUSL ///< modified USL: from the grid velocity of the remapped updated
+         ///< particle momentum (eq. 47-48)
+  };
+
+  StressUpdateScheme
+  parse_stress_update_scheme(const std::string &name);
+
   /**
-   * The explicit MPM step of seed 2 section 2 (and seed 1 section 2) in the
+   * The explicit MPM step of seed 2 section 2 (and seed 1 section 2); in the
    * update-stress-last scheme (USL):
    *
    * 1. P2G: lumped nodal mass m_I (eq. 6), momentum, internal force (eq. 7)
@@ -26,6 +38,9 @@ namespace impm
    *    velocity (eq. 9), and USL: strain rate from the new grid velocity,
    *    stress by the rate form (eq. 27-28), volume by the volumetric strain.
    *
+   * USF updates the stress before step 2 from the P2G velocity p/m; MUSL
+   * after step 3 from the velocity of the remapped particle momentum.
+   *
    * The nodal fields live in the FE_Q(1)^dim DoFHandler of the grid; the
    * mass is stored once per component so that all fields share one layout.
    */
@@ -36,38 +51,52 @@ namespace impm
     using Vector = LinearAlgebra::distributed::Vector<double>;
 
     ExplicitMPM(const BackgroundGrid<dim> &grid,
-                MaterialPoints<dim> &      points,
-                const LinearElastic<dim> & material,
-                const Tensor<1, dim> &     gravity);
+                MaterialPoints<dim>       &points,
+                const LinearElastic<dim>  &material,
+                const Tensor<1, dim>      &gravity);
 
     /// Sizes the nodal vectors after the grid's dofs were (re)distributed.
     void
     reinit_nodal_fields();
 
+    /// Mass, momentum and (with @p forces) internal and external force.
     void
-    particle_to_grid();
+    particle_to_grid(const bool forces = true);
 
     /// Throws RunFailure when a nodal velocity is not finite.
     void
     update_grid(const double dt, const double time);
 
+    /// FLIP velocity increment and position update in the new grid velocity.
     void
     grid_to_particles(const double dt);
 
-    /// One full USL step: P2G, grid update, G2P and stress, sort.
+    /// Strain, stress and volume of the particles from @p grid_velocity
+    /// (seed 2 eq. 27-28), with the shape functions of the step's start.
     void
-    step(const double dt, const double time);
+    update_stress(const Vector &grid_velocity, const double dt);
+
+    /// velocity_stress = (P2G momentum) / m with the velocity conditions:
+    /// the grid velocity of USF (before the update) and MUSL (after it).
+    void
+    grid_velocity_from_momentum();
+
+    /// One full step of the scheme, ending with the sort into cells.
+    void
+    step(const StressUpdateScheme scheme, const double dt, const double time);
 
     Vector mass;
     Vector momentum;
     Vector force;
     Vector velocity_old;
     Vector velocity_new;
+    /// USF/MUSL: the grid velocity the stress is updated from.
+    Vector velocity_stress;
 
   private:
     const BackgroundGrid<dim> &grid;
-    MaterialPoints<dim> &      points;
-    const LinearElastic<dim> & material;
+    MaterialPoints<dim>       &points;
+    const LinearElastic<dim>  &material;
     const Tensor<1, dim>       gravity;
   };
 } // namespace impm

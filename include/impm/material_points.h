@@ -11,8 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace impm
-{
+namespace impm {
   using namespace dealii;
 
   /**

@@ -10,8 +10,7 @@
 #include <utility>
 #include <vector>
 
-namespace impm
-{
+namespace impm {
   using namespace dealii;
 
   /**
@@ -19,7 +18,8 @@ namespace impm
    * that is renamed onto @p path. Throws OutputError on failure (this rank).
    */
   void
-  write_file_atomically(const std::string &path, const std::function<void(std::ostream &)> &writer);
+  write_file_atomically(const std::string                         &path,
+                        const std::function<void(std::ostream &)> &writer);
 
   /**
    * statistics.csv: one header line, one row per output time (INTERFACE.md).
@@ -29,7 +29,9 @@ namespace impm
   class StatisticsFile
   {
   public:
-    StatisticsFile(const std::string &path, const std::vector<std::string> &columns, MPI_Comm comm);
+    StatisticsFile(const std::string              &path,
+                   const std::vector<std::string> &columns,
+                   MPI_Comm                        comm);
     void
     add_row(const std::vector<double> &values);
     const std::vector<std::string> &
@@ -65,13 +67,16 @@ namespace impm
     write(const double               time,
           const BackgroundGrid<dim> &grid,
           const MaterialPoints<dim> &points,
-          const ExplicitMPM<dim> &   mpm);
+          const ExplicitMPM<dim>    &mpm);
 
   private:
     void
-    write_particles(const std::string &base, const MaterialPoints<dim> &points) const;
+    write_particles(const std::string         &base,
+                    const MaterialPoints<dim> &points) const;
     void
-    write_grid(const std::string &base, const BackgroundGrid<dim> &grid, const ExplicitMPM<dim> &mpm) const;
+    write_grid(const std::string         &base,
+               const BackgroundGrid<dim> &grid,
+               const ExplicitMPM<dim>    &mpm) const;
 
     std::string                                 directory;
     MPI_Comm                                    communicator;

@@ -10,19 +10,19 @@
 #include <string>
 #include <vector>
 
-namespace impm
-{
+namespace impm {
   /// A comma list of dim doubles (the pattern has checked the length).
   template <int dim>
   inline dealii::Point<dim>
   parse_point(const dealii::ParameterHandler &prm, const std::string &name)
   {
-    const std::vector<double> values =
-      dealii::Utilities::string_to_double(dealii::Utilities::split_string_list(prm.get(name)));
+    const std::vector<double> values = dealii::Utilities::string_to_double(
+      dealii::Utilities::split_string_list(prm.get(name)));
     if (values.size() != dim)
-      throw InputError(name + " = " + prm.get(name) + " has " + std::to_string(values.size()) +
-                       " components; Dimension = " + std::to_string(dim) + " needs " +
-                       std::to_string(dim) + ".");
+      throw InputError(name + " = " + prm.get(name) + " has " +
+                       std::to_string(values.size()) +
+                       " components; Dimension = " + std::to_string(dim) +
+                       " needs " + std::to_string(dim) + ".");
     dealii::Point<dim> p;
     for (unsigned int d = 0; d < dim; ++d)
       p[d] = values[d];

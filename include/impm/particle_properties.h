@@ -3,8 +3,7 @@
 #include <deal.II/base/symmetric_tensor.h>
 #include <deal.II/base/tensor.h>
 
-namespace impm
-{
+namespace impm {
   /**
    * The one place that names the layout of the material point properties in
    * the ParticleHandler. Every other file uses these indices; no magic
@@ -18,14 +17,15 @@ namespace impm
   {
     static constexpr unsigned int n_tensor_components = dim * (dim + 1) / 2;
 
-    static constexpr unsigned int mass             = 0;
-    static constexpr unsigned int volume           = 1;
-    static constexpr unsigned int velocity         = 2;
-    static constexpr unsigned int stress           = velocity + dim;
-    static constexpr unsigned int strain           = stress + n_tensor_components;
-    static constexpr unsigned int initial_position = strain + n_tensor_components;
-    static constexpr unsigned int material_id      = initial_position + dim;
-    static constexpr unsigned int n_properties     = material_id + 1;
+    static constexpr unsigned int mass     = 0;
+    static constexpr unsigned int volume   = 1;
+    static constexpr unsigned int velocity = 2;
+    static constexpr unsigned int stress   = velocity + dim;
+    static constexpr unsigned int strain   = stress + n_tensor_components;
+    static constexpr unsigned int initial_position =
+      strain + n_tensor_components;
+    static constexpr unsigned int material_id  = initial_position + dim;
+    static constexpr unsigned int n_properties = material_id + 1;
   };
 
   /// Read a symmetric tensor stored from @p first on.
@@ -42,7 +42,8 @@ namespace impm
   /// Store a symmetric tensor from @p first on.
   template <int dim>
   inline void
-  write_symmetric_tensor(const dealii::SymmetricTensor<2, dim> &t, double *first)
+  write_symmetric_tensor(const dealii::SymmetricTensor<2, dim> &t,
+                         double                                *first)
   {
     for (unsigned int i = 0; i < t.n_independent_components; ++i)
       first[i] = t[t.unrolled_to_component_indices(i)];

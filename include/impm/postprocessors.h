@@ -10,8 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace impm
-{
+namespace impm {
   using namespace dealii;
 
   /// What a postprocessor may look at.
@@ -64,7 +63,8 @@ namespace impm
   class PointDisplacementPostprocessor : public Postprocessor<dim>
   {
   public:
-    explicit PointDisplacementPostprocessor(const std::vector<Point<dim>> &points);
+    explicit PointDisplacementPostprocessor(
+      const std::vector<Point<dim>> &points);
     std::vector<std::string>
     column_names() const override;
     void

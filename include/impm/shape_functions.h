@@ -4,8 +4,7 @@
 
 #include <array>
 
-namespace impm
-{
+namespace impm {
   using namespace dealii;
 
   /**
@@ -20,14 +19,15 @@ namespace impm
   {
     static constexpr unsigned int n = 1u << dim;
 
-    std::array<double, n>                     value;
-    std::array<std::array<double, dim>, n>    gradient;
+    std::array<double, n>                  value;
+    std::array<std::array<double, dim>, n> gradient;
 
     /// @p inverse_h: 1 / cell extent per direction.
     inline void
     evaluate(const Point<dim> &xi, const std::array<double, dim> &inverse_h)
     {
-      std::array<std::array<double, 2>, dim> w;  // 1D factors at the lower/upper vertex
+      std::array<std::array<double, 2>, dim>
+        w; // 1D factors at the lower/upper vertex
       for (unsigned int d = 0; d < dim; ++d)
         {
           w[d][0] = 1. - xi[d];

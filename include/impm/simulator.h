@@ -15,8 +15,7 @@
 #include <ostream>
 #include <string>
 
-namespace impm
-{
+namespace impm {
   using namespace dealii;
 
   /**
@@ -34,10 +33,10 @@ namespace impm
     declare_parameters(ParameterHandler &prm);
 
     /// @p input_directory: folder of the parameter file (relative names).
-    Simulator(ParameterHandler &prm,
+    Simulator(ParameterHandler  &prm,
               const std::string &input_directory,
               MPI_Comm           communicator,
-              std::ostream &     progress_stream);
+              std::ostream      &progress_stream);
 
     /// Set-up: grid, dofs, material points, nodal fields, postprocessors.
     void
@@ -51,12 +50,12 @@ namespace impm
     void
     write_output();
 
-    BackgroundGrid<dim>      grid;
-    LinearElastic<dim>       material;
-    MaterialPoints<dim>      points;
-    CriticalTimeStep<dim>    time_stepping;
-    Postprocessors<dim>      postprocessors;
-    Tensor<1, dim>           gravity;
+    BackgroundGrid<dim>               grid;
+    LinearElastic<dim>                material;
+    MaterialPoints<dim>               points;
+    CriticalTimeStep<dim>             time_stepping;
+    Postprocessors<dim>               postprocessors;
+    Tensor<1, dim>                    gravity;
     std::unique_ptr<ExplicitMPM<dim>> mpm;
     std::unique_ptr<StatisticsFile>   statistics;
 
@@ -70,10 +69,10 @@ namespace impm
     unsigned long long particle_steps     = 0;
 
   private:
-    MPI_Comm                       communicator;
-    std::ostream &                 progress_stream;
+    MPI_Comm                           communicator;
+    std::ostream                      &progress_stream;
     std::unique_ptr<OutputWriter<dim>> writer;
-    double                         start_wall_time = 0;
-    bool                           is_set_up       = false;
+    double                             start_wall_time = 0;
+    bool                               is_set_up       = false;
   };
 } // namespace impm

@@ -21,12 +21,12 @@
 #include <iostream>
 #include <sstream>
 
-namespace
-{
+namespace {
   std::string
   replace_all(std::string text, const std::string &from, const std::string &to)
   {
-    for (std::size_t pos = 0; !from.empty() && (pos = text.find(from, pos)) != std::string::npos;)
+    for (std::size_t pos = 0;
+         !from.empty() && (pos = text.find(from, pos)) != std::string::npos;)
       {
         text.replace(pos, from.size(), to);
         pos += to.size();
@@ -35,7 +35,9 @@ namespace
   }
 
   std::string
-  format_number(const double value, const double column_scale, const bool integer)
+  format_number(const double value,
+                const double column_scale,
+                const bool   integer)
   {
     if (integer)
       return std::to_string(static_cast<long long>(std::llround(value)));
@@ -58,25 +60,28 @@ main(int argc, char **argv)
       std::cerr << "usage: impm-test-runner PARAMETER_FILE [impm options]\n";
       return 1;
     }
-  const std::string prm_file = argv[1];
+  const std::string        prm_file  = argv[1];
   std::vector<std::string> arguments = {prm_file, "--output-directory", "run"};
   for (int i = 2; i < argc; ++i)
     arguments.push_back(argv[i]);
 
-  const bool root = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
+  const bool root =
+    dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
   if (root)
     std::filesystem::remove_all("run");
   MPI_Barrier(MPI_COMM_WORLD);
 
   std::ostringstream progress, errors;
-  const int status = impm::run_application(arguments, MPI_COMM_WORLD, progress, errors);
+  const int          status =
+    impm::run_application(arguments, MPI_COMM_WORLD, progress, errors);
   if (!root)
     return 0;
 
   std::ofstream out("output");
   out << "exit status: " << status << '\n';
-  std::string message = errors.str();
-  const std::string folder = std::filesystem::path(prm_file).parent_path().string();
+  std::string       message = errors.str();
+  const std::string folder =
+    std::filesystem::path(prm_file).parent_path().string();
   if (!folder.empty())
     message = replace_all(message, folder + "/", "");
   out << message;
@@ -99,10 +104,12 @@ main(int argc, char **argv)
     return 0;
   std::string header;
   std::getline(statistics, header);
-  const std::vector<std::string> columns = dealii::Utilities::split_string_list(header);
+  const std::vector<std::string> columns =
+    dealii::Utilities::split_string_list(header);
   std::vector<std::vector<double>> rows;
   for (std::string line; std::getline(statistics, line);)
-    rows.push_back(dealii::Utilities::string_to_double(dealii::Utilities::split_string_list(line)));
+    rows.push_back(dealii::Utilities::string_to_double(
+      dealii::Utilities::split_string_list(line)));
   std::vector<double> scale(columns.size(), 0.0);
   for (const auto &row : rows)
     for (unsigned int c = 0; c < row.size(); ++c)
@@ -123,8 +130,10 @@ main(int argc, char **argv)
       for (unsigned int c = 0; c < row.size(); ++c)
         if (columns[c] != "wall_time")
           {
-            const bool integer = columns[c] == "step" || columns[c].rfind("n_", 0) == 0;
-            out << (first ? "" : "; ") << format_number(row[c], scale[c], integer);
+            const bool integer =
+              columns[c] == "step" || columns[c].rfind("n_", 0) == 0;
+            out << (first ? "" : "; ")
+                << format_number(row[c], scale[c], integer);
             first = false;
           }
       out << '\n';
