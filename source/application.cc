@@ -11,8 +11,10 @@
 #include <fstream>
 #include <sstream>
 
-namespace impm {
-  namespace {
+namespace impm
+{
+  namespace
+  {
     const char *usage = "usage: impm PARAMETER_FILE [--set "
                         "'Subsection/Name=value']... [--output-directory DIR]\n"
                         "       impm --print-parameters\n"

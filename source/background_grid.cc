@@ -13,7 +13,8 @@
 
 #include <cmath>
 
-namespace impm {
+namespace impm
+{
   BoundaryType
   parse_boundary_type(const std::string &name)
   {

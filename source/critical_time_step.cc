@@ -7,7 +7,8 @@
 #include <cmath>
 #include <limits>
 
-namespace impm {
+namespace impm
+{
   template <int dim>
   void
   CriticalTimeStep<dim>::declare_parameters(ParameterHandler &prm)

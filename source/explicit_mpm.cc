@@ -10,8 +10,10 @@
 #include <cmath>
 #include <sstream>
 
-namespace impm {
-  namespace {
+namespace impm
+{
+  namespace
+  {
     template <int dim>
     std::array<double, dim>
     inverse_extents(

@@ -2,7 +2,8 @@
 #include <impm/linear_elastic.h>
 #include <impm/parameter_tools.h>
 
-namespace impm {
+namespace impm
+{
   template <int dim>
   void
   LinearElastic<dim>::declare_parameters(ParameterHandler &prm)

@@ -11,7 +11,8 @@
 #include <map>
 #include <sstream>
 
-namespace impm {
+namespace impm
+{
   template <int dim>
   MaterialPoints<dim>::MaterialPoints()
       : initial_velocity(dim)

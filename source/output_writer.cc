@@ -12,7 +12,8 @@
 #include <fstream>
 #include <iomanip>
 
-namespace impm {
+namespace impm
+{
   void
   write_file_atomically(const std::string                         &path,
                         const std::function<void(std::ostream &)> &writer)
@@ -31,7 +32,8 @@ namespace impm {
       throw OutputError("cannot rename " + temporary + " to " + path);
   }
 
-  namespace {
+  namespace
+  {
     /// Runs @p writer on this rank and turns a failure on any rank into an
     /// OutputError on all, so that no rank waits forever on another.
     void
@@ -84,7 +86,8 @@ namespace impm {
     });
   }
 
-  namespace {
+  namespace
+  {
     /// The material points as dim-0 patches, with the fields INTERFACE.md
     /// names.
     template <int dim>

@@ -4,7 +4,8 @@
 
 #include <sstream>
 
-namespace impm {
+namespace impm
+{
   std::string
   parameter_error_message(const std::exception &exc)
   {

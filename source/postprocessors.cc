@@ -7,8 +7,10 @@
 
 #include <limits>
 
-namespace impm {
-  namespace {
+namespace impm
+{
+  namespace
+  {
     const char *axis_names[] = {"x", "y", "z"};
   }
 

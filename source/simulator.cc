@@ -13,8 +13,10 @@
 #include <sstream>
 #include <unistd.h>
 
-namespace impm {
-  namespace {
+namespace impm
+{
+  namespace
+  {
     double
     wall_clock()
     {

@@ -5,7 +5,8 @@
 #include <string>
 #include <vector>
 
-namespace impm {
+namespace impm
+{
   /**
    * The `impm` command line of INTERFACE.md:
    *

@@ -17,7 +17,8 @@
 #include <memory>
 #include <string>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /// The boundary types of INTERFACE.md, one per face of the box.

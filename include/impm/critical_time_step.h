@@ -8,7 +8,8 @@
 
 #include <string>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /**

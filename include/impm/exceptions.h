@@ -3,7 +3,8 @@
 #include <stdexcept>
 #include <string>
 
-namespace impm {
+namespace impm
+{
   /**
    * Bad input: an unreadable file, an unknown parameter, a value out of range
    * or inconsistent with others. The program exits with status 1.
@@ -34,7 +35,8 @@ namespace impm {
   };
 
   /// Exit codes of INTERFACE.md.
-  namespace ExitCode {
+  namespace ExitCode
+  {
     constexpr int success      = 0;
     constexpr int bad_input    = 1;
     constexpr int run_failed   = 2;

@@ -8,7 +8,8 @@
 #include <impm/linear_elastic.h>
 #include <impm/material_points.h>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /// When the particle stress is updated within a step (seed 2 section 2, Fig.

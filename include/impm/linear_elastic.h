@@ -3,7 +3,8 @@
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/symmetric_tensor.h>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /**

@@ -11,7 +11,8 @@
 #include <string>
 #include <vector>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /**

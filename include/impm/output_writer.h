@@ -10,7 +10,8 @@
 #include <utility>
 #include <vector>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /**

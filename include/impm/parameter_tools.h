@@ -10,7 +10,8 @@
 #include <string>
 #include <vector>
 
-namespace impm {
+namespace impm
+{
   /// A comma list of dim doubles (the pattern has checked the length).
   template <int dim>
   inline dealii::Point<dim>

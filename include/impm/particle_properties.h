@@ -3,7 +3,8 @@
 #include <deal.II/base/symmetric_tensor.h>
 #include <deal.II/base/tensor.h>
 
-namespace impm {
+namespace impm
+{
   /**
    * The one place that names the layout of the material point properties in
    * the ParticleHandler. Every other file uses these indices; no magic

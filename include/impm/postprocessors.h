@@ -10,7 +10,8 @@
 #include <string>
 #include <vector>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /// What a postprocessor may look at.

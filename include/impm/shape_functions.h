@@ -4,7 +4,8 @@
 
 #include <array>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /**

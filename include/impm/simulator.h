@@ -15,7 +15,8 @@
 #include <ostream>
 #include <string>
 
-namespace impm {
+namespace impm
+{
   using namespace dealii;
 
   /**

@@ -21,7 +21,8 @@
 #include <iostream>
 #include <sstream>
 
-namespace {
+namespace
+{
   std::string
   replace_all(std::string text, const std::string &from, const std::string &to)
   {
