@@ -1,14 +1,56 @@
 #include <deal.II/base/mpi.h>
 
+#include <deal.II/distributed/tria_base.h>
+#include <deal.II/grid/grid_tools.h>
+
 #include <impm/critical_time_step.h>
 #include <impm/exceptions.h>
 #include <impm/parameter_tools.h>
 
+#include <boost/serialization/array.hpp>
 #include <cmath>
 #include <limits>
 
 namespace impm
 {
+  namespace
+  {
+    // The neighbour across face f when it is an active cell of the same
+    // size, so that the pair formulas apply; an invalid iterator otherwise.
+    template <int dim>
+    typename Triangulation<dim>::active_cell_iterator
+    pair_neighbor(const typename Triangulation<dim>::active_cell_iterator &cell,
+                  const unsigned int                                       f)
+    {
+      if (cell->at_boundary(f))
+        return {};
+      const auto neighbor = cell->neighbor(f);
+      if (neighbor->has_children() || neighbor->level() != cell->level())
+        return {};
+      return neighbor;
+    }
+
+    // Copies per-cell data of the locally owned cells to the ghost cells
+    // of the other ranks (no-op on a serial triangulation).
+    template <int dim, typename T>
+    void
+    exchange_to_ghosts(const Triangulation<dim> &tria, std::vector<T> &data)
+    {
+      if (dynamic_cast<const parallel::TriangulationBase<dim> *>(&tria) ==
+          nullptr)
+        return;
+      using Iterator = typename Triangulation<dim>::active_cell_iterator;
+      GridTools::exchange_cell_data_to_ghosts<T, Triangulation<dim>>(
+        tria,
+        [&](const Iterator &cell) -> std_cxx17::optional<T> {
+          return data[cell->active_cell_index()];
+        },
+        [&](const Iterator &cell, const T &value) {
+          data[cell->active_cell_index()] = value;
+        });
+    }
+  } // namespace
+
   template <int dim>
   void
   CriticalTimeStep<dim>::declare_parameters(ParameterHandler &prm)
@@ -25,10 +67,22 @@ namespace impm
     prm.declare_entry(
       "Critical time step formula",
       "original",
-      Patterns::Selection("original"),
-      "original: dt_cr = h / sqrt(M / min rho_p) over the cells holding "
-      "material (seed 2 eq. 45), M the wave modulus (E in 1D, lambda + "
-      "2 mu in 2D/3D).");
+      Patterns::Selection("original|one cell|two cell"),
+      "original: h / c over the cells holding material (seed 2 eq. 45), c "
+      "the largest sound speed sqrt(M / rho_p) of a cell's points, M the "
+      "wave modulus (E in 1D, lambda + 2 mu in 2D/3D). one cell: alpha h / c "
+      "per cell with the cell's own nodal masses (eq. 75, a USL bound). two "
+      "cell: alpha h / c over every pair of neighbouring cells with material, "
+      "per direction (eq. 46 for USL with fully reconstructed nodal masses, "
+      "eq. 60-61 for MUSL and USF with partly reconstructed ones, eq. 78 in "
+      "2D/3D): safe at CFL ~0.7 (USL) and ~1 (MUSL).");
+    prm.declare_entry(
+      "Sound speed modification",
+      "false",
+      Patterns::Bool(),
+      "Replace M by M + sigma_p (the point's normal stress in the "
+      "direction, tension positive) in every formula: the geometric "
+      "stiffness of seed 2 section 4.3, eq. 72-73.");
     prm.declare_entry("CFL number",
                       "0.5",
                       Patterns::Double(0),
@@ -50,11 +104,16 @@ namespace impm
   CriticalTimeStep<dim>::parse_parameters(ParameterHandler &prm)
   {
     prm.enter_subsection("Time stepping");
-    scheme            = prm.get("Scheme");
-    formula           = prm.get("Critical time step formula");
-    cfl_number        = prm.get_double("CFL number");
-    maximum_time_step = prm.get_double("Maximum time step");
-    fixed_time_step   = prm.get_double("Fixed time step");
+    scheme                   = prm.get("Scheme");
+    const std::string name   = prm.get("Critical time step formula");
+    formula                  = name == "original"
+                                 ? CriticalTimeStepFormula::original
+                                 : (name == "one cell" ? CriticalTimeStepFormula::one_cell
+                                                       : CriticalTimeStepFormula::two_cell);
+    sound_speed_modification = prm.get_bool("Sound speed modification");
+    cfl_number               = prm.get_double("CFL number");
+    maximum_time_step        = prm.get_double("Maximum time step");
+    fixed_time_step          = prm.get_double("Fixed time step");
     prm.leave_subsection();
     require_positive("Time stepping/CFL number", cfl_number);
     require_positive("Time stepping/Maximum time step", maximum_time_step);
@@ -67,26 +126,147 @@ namespace impm
     const MaterialPoints<dim> &points,
     const LinearElastic<dim>  &material) const
   {
-    using Props = ParticleProperties<dim>;
-    double dt   = std::numeric_limits<double>::max();
-    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+    const bool musl = scheme != "USL";
+    return critical_time_step(grid, points, material, formula, musl, !musl);
+  }
+
+  template <int dim>
+  double
+  CriticalTimeStep<dim>::critical_time_step(
+    const BackgroundGrid<dim>    &grid,
+    const MaterialPoints<dim>    &points,
+    const LinearElastic<dim>     &material,
+    const CriticalTimeStepFormula formula,
+    const bool                    musl,
+    const bool                    fully_reconstructed) const
+  {
+    using namespace CriticalTimeStepFormulas;
+    using Props               = ParticleProperties<dim>;
+    const auto  &tria         = grid.get_triangulation();
+    const double wave_modulus = material.wave_modulus();
+    double       dt           = std::numeric_limits<double>::infinity();
+    const auto   h_over_c     = [](const double h, const double c2) {
+      return c2 > 0 ? h / std::sqrt(c2)
+                          : std::numeric_limits<double>::infinity();
+    };
+
+    // The directional moments of every locally owned cell (eq. 78).
+    moments.assign(tria.n_active_cells(), Moments());
+    for (const auto &cell : tria.active_cell_iterators())
       {
         if (!cell->is_locally_owned() ||
             points.handler.n_particles_in_cell(cell) == 0)
           continue;
-        double min_density = std::numeric_limits<double>::max();
+        Moments &m = moments[cell->active_cell_index()];
         for (const auto &particle : points.handler.particles_in_cell(cell))
           {
-            const auto props = particle.get_properties();
-            min_density =
-              std::min(min_density, props[Props::mass] / props[Props::volume]);
+            const auto       props = particle.get_properties();
+            const Point<dim> s     = particle.get_reference_location();
+            const double     rho   = props[Props::mass] / props[Props::volume];
+            for (unsigned int d = 0; d < dim; ++d)
+              {
+                // Eq. 73: M + sigma_dd (the diagonal comes first in the
+                // unrolled symmetric tensor); a point compressed beyond
+                // its modulus sets no limit.
+                const double modulus =
+                  wave_modulus +
+                  (sound_speed_modification ? props[Props::stress + d] : 0.);
+                m[d].add(props[Props::mass], s[d], std::max(modulus, 0.) / rho);
+              }
           }
-        double h = std::numeric_limits<double>::max();
-        for (unsigned int d = 0; d < dim; ++d)
-          h = std::min(h, cell->extent_in_direction(d));
-        dt = std::min(dt,
-                      h / std::sqrt(material.wave_modulus() /
-                                    min_density)); // eq. 45
+        if (formula == CriticalTimeStepFormula::original)
+          for (unsigned int d = 0; d < dim; ++d)
+            dt = std::min(dt,
+                          h_over_c(cell->extent_in_direction(d),
+                                   m[d].max_sound_speed_squared)); // eq. 45
+        else if (formula == CriticalTimeStepFormula::one_cell)
+          for (unsigned int d = 0; d < dim; ++d)
+            dt = std::min(dt,
+                          alpha_one_cell(m[d], m[d].lower, m[d].upper) *
+                            h_over_c(cell->extent_in_direction(d),
+                                     m[d].max_sound_speed_squared)); // eq. 75
+      }
+
+    if (formula == CriticalTimeStepFormula::two_cell)
+      {
+        exchange_to_ghosts(tria, moments);
+        const Moments empty{};
+        const auto    moments_of = [&](const auto &cell) -> const Moments    &{
+          return cell.state() == IteratorState::valid
+                      ? moments[cell->active_cell_index()]
+                      : empty;
+        };
+
+        // Fully reconstructed directional masses of each cell's lower and
+        // upper face: the cell's share plus its neighbour's.
+        if (fully_reconstructed)
+          {
+            face_masses.assign(tria.n_active_cells(), {});
+            for (const auto &cell : tria.active_cell_iterators())
+              if (cell->is_locally_owned())
+                for (unsigned int d = 0; d < dim; ++d)
+                  {
+                    const auto &own = moments[cell->active_cell_index()][d];
+                    auto &faces     = face_masses[cell->active_cell_index()][d];
+                    faces[0] =
+                      own.lower +
+                      moments_of(pair_neighbor<dim>(cell, 2 * d))[d].upper;
+                    faces[1] =
+                      own.upper +
+                      moments_of(pair_neighbor<dim>(cell, 2 * d + 1))[d].lower;
+                  }
+            exchange_to_ghosts(tria, face_masses);
+          }
+
+        // Every pair (lower, upper) along direction d that has a locally
+        // owned cell with material; a missing neighbour is a massless cell.
+        for (const auto &cell : tria.active_cell_iterators())
+          {
+            if (!cell->is_locally_owned() ||
+                points.handler.n_particles_in_cell(cell) == 0)
+              continue;
+            for (unsigned int d = 0; d < dim; ++d)
+              for (unsigned int side = 0; side < 2; ++side)
+                {
+                  const auto neighbor = pair_neighbor<dim>(cell, 2 * d + side);
+                  const bool has_neighbor =
+                    neighbor.state() == IteratorState::valid;
+                  const CellMoments &own =
+                    moments[cell->active_cell_index()][d];
+                  const CellMoments &other = moments_of(neighbor)[d];
+                  const CellMoments &c1    = side == 0 ? other : own;
+                  const CellMoments &c2    = side == 0 ? own : other;
+
+                  PairNodalMasses masses = partly_reconstructed(c1, c2);
+                  if (fully_reconstructed)
+                    {
+                      const auto &faces =
+                        face_masses[cell->active_cell_index()][d];
+                      if (side == 0)
+                        masses = {
+                          has_neighbor
+                            ? face_masses[neighbor->active_cell_index()][d][0]
+                            : 0.,
+                          faces[0],
+                          faces[1]};
+                      else
+                        masses = {
+                          faces[0],
+                          faces[1],
+                          has_neighbor
+                            ? face_masses[neighbor->active_cell_index()][d][1]
+                            : 0.};
+                    }
+                  const double alpha = musl
+                                         ? alpha_two_cell_musl(c1, c2, masses)
+                                         : alpha_two_cell_usl(c1, c2, masses);
+                  const double c2max = std::max(c1.max_sound_speed_squared,
+                                                c2.max_sound_speed_squared);
+                  dt                 = std::min(dt,
+                                alpha * h_over_c(cell->extent_in_direction(d),
+                                                 c2max));
+                }
+          }
       }
     return Utilities::MPI::min(dt, grid.communicator);
   }

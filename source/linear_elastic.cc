@@ -43,9 +43,13 @@ namespace impm
       throw InputError(
         "Material/Poisson's ratio = " + Utilities::to_string(poissons_ratio) +
         " is not allowed: it must lie in (-1, 0.5).");
-    lambda = youngs_modulus * poissons_ratio /
-             ((1 + poissons_ratio) * (1 - 2 * poissons_ratio));
-    mu = youngs_modulus / (2 * (1 + poissons_ratio));
+    // 1D is a bar in uniaxial stress, sigma = E epsilon (seed 2 eq. 15);
+    // 2D is plane strain.
+    lambda = dim == 1 ? 0.
+                      : youngs_modulus * poissons_ratio /
+                          ((1 + poissons_ratio) * (1 - 2 * poissons_ratio));
+    mu     = dim == 1 ? youngs_modulus / 2
+                      : youngs_modulus / (2 * (1 + poissons_ratio));
   }
 
   template class LinearElastic<1>;

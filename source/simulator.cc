@@ -53,10 +53,14 @@ namespace impm
       "explicit",
       Patterns::Selection("explicit"),
       "explicit: the explicit MPM for solids (seed 2 section 2).");
-    prm.declare_entry("Mode",
-                      "simulate",
-                      Patterns::Selection("simulate"),
-                      "simulate: run the time loop to End time.");
+    prm.declare_entry(
+      "Mode",
+      "simulate",
+      Patterns::Selection("simulate|stability analysis"),
+      "simulate: run the time loop to End time. stability analysis: no "
+      "simulation; the exact critical time step of a one-point-per-cell "
+      "layout against the formulas, written to stability.csv (Dimension 1 "
+      "and 2, subsection Stability analysis).");
     prm.declare_entry("End time",
                       "1",
                       Patterns::Double(0),
@@ -82,6 +86,7 @@ namespace impm
     MaterialPoints<dim>::declare_parameters(prm);
     CriticalTimeStep<dim>::declare_parameters(prm);
     Postprocessors<dim>::declare_parameters(prm);
+    StabilityAnalysis<dim>::declare_parameters(prm);
   }
 
   template <int dim>
@@ -93,7 +98,8 @@ namespace impm
       , communicator(communicator)
       , progress_stream(progress_stream)
   {
-    end_time = prm.get_double("End time");
+    stability_analysis_mode = prm.get("Mode") == "stability analysis";
+    end_time                = prm.get_double("End time");
     require_positive("End time", end_time);
     output_directory = prm.get("Output directory");
     prm.enter_subsection("Gravity");
@@ -106,6 +112,8 @@ namespace impm
     points.parse_parameters(prm, input_directory);
     time_stepping.parse_parameters(prm);
     postprocessors.parse_parameters(prm);
+    if (stability_analysis_mode)
+      stability_analysis.parse_parameters(prm);
   }
 
   template <int dim>
@@ -181,6 +189,18 @@ namespace impm
   Simulator<dim>::run()
   {
     start_wall_time = wall_clock();
+    if (stability_analysis_mode)
+      {
+        grid.create_triangulation();
+        grid.setup_dofs();
+        std::error_code code;
+        std::filesystem::create_directories(output_directory, code);
+        stability_analysis.run(grid,
+                               material,
+                               output_directory,
+                               progress_stream);
+        return;
+      }
     if (!is_set_up)
       setup();
     const bool root = Utilities::MPI::this_mpi_process(communicator) == 0;

@@ -3,24 +3,45 @@
 #include <deal.II/base/parameter_handler.h>
 
 #include <impm/background_grid.h>
+#include <impm/critical_time_step_formulas.h>
 #include <impm/linear_elastic.h>
 #include <impm/material_points.h>
 
+#include <array>
 #include <string>
+#include <vector>
 
 namespace impm
 {
   using namespace dealii;
+
+  /// Which critical time step estimate the explicit MPM uses (seed 2).
+  enum class CriticalTimeStepFormula
+  {
+    original, ///< eq. 45, cell by cell
+    one_cell, ///< eq. 75, cell by cell with the cell's own nodal masses
+    two_cell  ///< eq. 46 (USL) or 60-61 (MUSL, USF), every two-cell pair
+  };
 
   /**
    * The time step of the explicit MPM: `CFL number` times the critical time
    * step of the chosen formula, capped by `Maximum time step`, or a `Fixed
    * time step`. Owns subsection "Time stepping".
    *
-   * Implemented formula: the original one of seed 2 eq. 45,
-   *   dt_cr = min over cells with material of h / sqrt(M / min_p rho_p),
-   * with h the cell's smallest edge, rho_p = m_p / V_p the current particle
-   * density and M the material's wave modulus (LinearElastic::wave_modulus).
+   * With c_p^2 = M / rho_p (M the wave modulus, rho_p = m_p / V_p the
+   * current density), or (M + sigma_p,dd) / rho_p with the sound speed
+   * modification (eq. 72-73):
+   * - original (eq. 45): min over cells with material of h / max_p c_p;
+   * - one cell (eq. 75): alpha_1c h / max_p c_p per cell and direction,
+   *   with the partly reconstructed (the cell's own) nodal masses;
+   * - two cell (eq. 44, 59): alpha h / max_p c_p over every pair of
+   *   neighbouring cells along each direction that holds material, with the
+   *   decoupled directional masses of eq. 78; fully reconstructed nodal
+   *   masses for USL, partly reconstructed ones for MUSL and USF, as seed 2
+   *   section 5.1 finds best. A pair across a refinement level change is
+   *   evaluated as the cell alone (a neighbour without mass), which
+   *   underestimates.
+   * The minimum over all directions, pairs and ranks is returned.
    */
   template <int dim>
   class CriticalTimeStep
@@ -38,16 +59,34 @@ namespace impm
                        const MaterialPoints<dim> &points,
                        const LinearElastic<dim>  &material) const;
 
+    /// The critical time step of @p formula with the nodal masses chosen
+    /// by @p fully_reconstructed (the stability analysis sweeps these).
+    double
+    critical_time_step(const BackgroundGrid<dim>    &grid,
+                       const MaterialPoints<dim>    &points,
+                       const LinearElastic<dim>     &material,
+                       const CriticalTimeStepFormula formula,
+                       const bool                    musl,
+                       const bool                    fully_reconstructed) const;
+
     /// The step to take: fixed, or CFL x critical, capped by the maximum.
     double
     time_step(const BackgroundGrid<dim> &grid,
               const MaterialPoints<dim> &points,
               const LinearElastic<dim>  &material) const;
 
-    std::string scheme            = "USL";
-    std::string formula           = "original";
-    double      cfl_number        = 0.5;
-    double      maximum_time_step = 0;
-    double      fixed_time_step   = 0;
+    std::string             scheme  = "USL";
+    CriticalTimeStepFormula formula = CriticalTimeStepFormula::original;
+    bool                    sound_speed_modification = false;
+    double                  cfl_number               = 0.5;
+    double                  maximum_time_step        = 0;
+    double                  fixed_time_step          = 0;
+
+  private:
+    using Moments = std::array<CriticalTimeStepFormulas::CellMoments, dim>;
+    /// Per active cell index: the directional moments, and the fully
+    /// reconstructed masses of the cell's lower and upper faces.
+    mutable std::vector<Moments>                                moments;
+    mutable std::vector<std::array<std::array<double, 2>, dim>> face_masses;
   };
 } // namespace impm

@@ -43,14 +43,13 @@ namespace impm
     double
     wave_modulus() const
     {
-      return dim == 1 ? youngs_modulus : lambda + 2 * mu;
+      return lambda + 2 * mu;
     }
 
     double density        = 0;
     double youngs_modulus = 0;
     double poissons_ratio = 0;
-
-  private:
+    /// Lame parameters; in 1D lambda = 0 and 2 mu = E (uniaxial stress).
     double lambda = 0;
     double mu     = 0;
   };

@@ -10,6 +10,7 @@
 #include <impm/material_points.h>
 #include <impm/output_writer.h>
 #include <impm/postprocessors.h>
+#include <impm/stability_analysis.h>
 
 #include <memory>
 #include <ostream>
@@ -56,6 +57,8 @@ namespace impm
     MaterialPoints<dim>               points;
     CriticalTimeStep<dim>             time_stepping;
     Postprocessors<dim>               postprocessors;
+    StabilityAnalysis<dim>            stability_analysis;
+    bool                              stability_analysis_mode = false;
     Tensor<1, dim>                    gravity;
     std::unique_ptr<ExplicitMPM<dim>> mpm;
     std::unique_ptr<StatisticsFile>   statistics;

@@ -3,7 +3,8 @@
 // `output` that numdiff compares with NAME.output:
 //   - the exit status and the error message (the test folder's path removed),
 //   - the names of the files in the output directory,
-//   - statistics.csv without the wall_time column, each number written as
+//   - statistics.csv (and stability.csv) without the wall_time column, each
+//   number written as
 //     "mantissa e<exponent>" so that numdiff's tolerance acts relative to the
 //     value; values below 1e-10 of their column's largest magnitude are 0
 //     (round-off of quantities that are zero, e.g. a momentum at rest).
@@ -49,6 +50,54 @@ namespace
     std::string s = buffer;
     const auto  e = s.find('e');
     return s.substr(0, e) + " " + s.substr(e);
+  }
+} // namespace
+
+namespace
+{
+  // Writes run/NAME (a CSV with one header line) as described above.
+  void
+  print_csv(const std::string &name, std::ostream &out)
+  {
+    std::ifstream statistics("run/" + name);
+    if (!statistics)
+      return;
+    std::string header;
+    std::getline(statistics, header);
+    const std::vector<std::string> columns =
+      dealii::Utilities::split_string_list(header);
+    std::vector<std::vector<double>> rows;
+    for (std::string line; std::getline(statistics, line);)
+      rows.push_back(dealii::Utilities::string_to_double(
+        dealii::Utilities::split_string_list(line)));
+    std::vector<double> scale(columns.size(), 0.0);
+    for (const auto &row : rows)
+      for (unsigned int c = 0; c < row.size(); ++c)
+        scale[c] = std::max(scale[c], std::abs(row[c]));
+
+    out << name << ":\n";
+    bool first = true;
+    for (unsigned int c = 0; c < columns.size(); ++c)
+      if (columns[c] != "wall_time")
+        {
+          out << (first ? "" : ";") << columns[c];
+          first = false;
+        }
+    out << '\n';
+    for (const auto &row : rows)
+      {
+        first = true;
+        for (unsigned int c = 0; c < row.size(); ++c)
+          if (columns[c] != "wall_time")
+            {
+              const bool integer =
+                columns[c] == "step" || columns[c].rfind("n_", 0) == 0;
+              out << (first ? "" : "; ")
+                  << format_number(row[c], scale[c], integer);
+              first = false;
+            }
+        out << '\n';
+      }
   }
 } // namespace
 
@@ -100,44 +149,7 @@ main(int argc, char **argv)
       out << '\n';
     }
 
-  std::ifstream statistics("run/statistics.csv");
-  if (!statistics)
-    return 0;
-  std::string header;
-  std::getline(statistics, header);
-  const std::vector<std::string> columns =
-    dealii::Utilities::split_string_list(header);
-  std::vector<std::vector<double>> rows;
-  for (std::string line; std::getline(statistics, line);)
-    rows.push_back(dealii::Utilities::string_to_double(
-      dealii::Utilities::split_string_list(line)));
-  std::vector<double> scale(columns.size(), 0.0);
-  for (const auto &row : rows)
-    for (unsigned int c = 0; c < row.size(); ++c)
-      scale[c] = std::max(scale[c], std::abs(row[c]));
-
-  out << "statistics.csv:\n";
-  bool first = true;
-  for (unsigned int c = 0; c < columns.size(); ++c)
-    if (columns[c] != "wall_time")
-      {
-        out << (first ? "" : ";") << columns[c];
-        first = false;
-      }
-  out << '\n';
-  for (const auto &row : rows)
-    {
-      first = true;
-      for (unsigned int c = 0; c < row.size(); ++c)
-        if (columns[c] != "wall_time")
-          {
-            const bool integer =
-              columns[c] == "step" || columns[c].rfind("n_", 0) == 0;
-            out << (first ? "" : "; ")
-                << format_number(row[c], scale[c], integer);
-            first = false;
-          }
-      out << '\n';
-    }
+  for (const char *name : {"statistics.csv", "stability.csv"})
+    print_csv(name, out);
   return 0;
 }
