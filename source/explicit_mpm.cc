@@ -224,8 +224,8 @@ namespace impm
                   increment[c] += shape.value[v] * dv[v][c];
                   grid_velocity[c] += shape.value[v] * v_new[v][c];
                 }
-            // FLIP velocity and position in the new grid velocity (eq. 9,
-            // 16-17).
+            // FLIP velocity and position in the new grid velocity (seed 1
+            // eq. 16-17; seed 2 eq. 9).
             for (unsigned int c = 0; c < dim; ++c)
               props[Props::velocity + c] += increment[c];
             particle.set_location(particle.get_location() + dt * grid_velocity);

@@ -245,7 +245,15 @@ namespace impm
             // Keep what there is: the present state of the points as the
             // last output frame and statistics row.
             stepping_wall_time = wall_clock() - loop_start;
-            write_output();
+            try
+              {
+                write_output();
+              }
+            catch (const RunFailure &)
+              {
+                // The state itself is not finite: the original failure is
+                // the one to report.
+              }
             throw;
           }
         time += dt;

@@ -1,5 +1,6 @@
-// Exact conservation of mass and momentum by P2G and G2P (seed 2 eq. 6-8,
-// 16-17), on a uniform grid and on a grid with hanging nodes, in 2D and 3D.
+// Exact conservation of mass and momentum by P2G and G2P (seed 2 eq. 6-8;
+// seed 1 eq. 16-17), on a uniform grid and on a grid with hanging nodes, in 2D
+// and 3D.
 //
 // Independent facts checked (partition of unity of the Q1 shape functions,
 // preserved by the hanging-node condensation):
