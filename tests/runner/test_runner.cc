@@ -41,6 +41,8 @@ namespace
                 const double column_scale,
                 const bool   integer)
   {
+    if (!std::isfinite(value))
+      return value > 0 ? "inf" : (value < 0 ? "-inf" : "nan");
     if (integer)
       return std::to_string(static_cast<long long>(std::llround(value)));
     if (std::abs(value) < 1e-10 * column_scale || value == 0)
