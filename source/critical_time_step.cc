@@ -257,14 +257,16 @@ namespace impm
                             ? face_masses[neighbor->active_cell_index()][d][1]
                             : 0.};
                     }
-                  // An isolated point has no stiffness in MUSL's remapped
-                  // field (eq. 77: K_eq = 0) although a fixed node gives it
-                  // one; MUSL's exact ratio is above 1 for every layout
-                  // (seed 2 section 5.1.2), so the original step is safe.
-                  double alpha = musl ? alpha_two_cell_musl(c1, c2, masses)
-                                      : alpha_two_cell_usl(c1, c2, masses);
-                  if (!std::isfinite(alpha))
-                    alpha = 1;
+                  // A single point in the pair: MUSL's remapped field of one
+                  // point is rigid (eq. 77, K_eq = 0), and what stiffness a
+                  // fixed node gives it has the exact ratio 2 for any xi
+                  // (tests/stability_single_point.prm): use that instead of
+                  // eq. 60-61's round-off.
+                  const double alpha =
+                    !musl ? alpha_two_cell_usl(c1, c2, masses)
+                          : (c1.n_points + c2.n_points == 1
+                               ? 2.
+                               : alpha_two_cell_musl(c1, c2, masses));
                   const double c2max = std::max(c1.max_sound_speed_squared,
                                                 c2.max_sound_speed_squared);
                   dt                 = std::min(dt,

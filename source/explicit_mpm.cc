@@ -334,25 +334,29 @@ namespace impm
                          const double             dt,
                          const double             time)
   {
+    // Delta t^n of eq. 10 for the velocities; Delta t^{n-1/2} for USF's
+    // stress, which takes the particles from t^{n-1} to t^n.
+    const double dt_velocity = previous_dt > 0 ? 0.5 * (previous_dt + dt) : dt;
+    const double dt_previous = previous_dt > 0 ? previous_dt : dt;
     switch (scheme)
       {
         case StressUpdateScheme::USF:
           particle_to_grid(/*forces=*/false);
           grid_velocity_from_momentum();
-          update_stress(velocity_stress, dt);
+          update_stress(velocity_stress, dt_previous);
           particle_to_grid(/*forces=*/true);
-          update_grid(dt, time);
+          update_grid(dt_velocity, time);
           grid_to_particles(dt);
           break;
         case StressUpdateScheme::USL:
           particle_to_grid();
-          update_grid(dt, time);
+          update_grid(dt_velocity, time);
           grid_to_particles(dt);
           update_stress(velocity_new, dt);
           break;
         case StressUpdateScheme::MUSL:
           particle_to_grid();
-          update_grid(dt, time);
+          update_grid(dt_velocity, time);
           grid_to_particles(dt);
           // Remap the updated particle momentum with the same N^n (eq. 48).
           particle_to_grid(/*forces=*/false);
@@ -360,6 +364,7 @@ namespace impm
           update_stress(velocity_stress, dt);
           break;
       }
+    previous_dt = dt;
     points.sort_into_cells(grid, time + dt);
   }
 

@@ -152,6 +152,49 @@ namespace impm
   }
 
   template <int dim>
+  ErrorNormPostprocessor<dim>::ErrorNormPostprocessor(ParameterHandler &prm)
+      : exact_displacement(dim)
+  {
+    prm.enter_subsection("Exact displacement");
+    exact_displacement.parse_parameters(prm);
+    prm.leave_subsection();
+  }
+
+  template <int dim>
+  std::vector<std::string>
+  ErrorNormPostprocessor<dim>::column_names() const
+  {
+    return {"error_norm"};
+  }
+
+  template <int dim>
+  std::vector<double>
+  ErrorNormPostprocessor<dim>::values(const SimulationState<dim> &state) const
+  {
+    using Props = ParticleProperties<dim>;
+    exact_displacement.set_time(state.time);
+    double         e = 0;
+    Vector<double> exact(dim);
+    for (const auto &particle : state.points.handler)
+      {
+        const auto props = particle.get_properties();
+        Point<dim> initial;
+        for (unsigned int d = 0; d < dim; ++d)
+          initial[d] = props[Props::initial_position + d];
+        exact_displacement.vector_value(initial, exact);
+        double squared = 0;
+        for (unsigned int d = 0; d < dim; ++d)
+          {
+            const double error =
+              particle.get_location()[d] - initial[d] - exact[d];
+            squared += error * error;
+          }
+        e += squared * props[Props::volume]; // eq. 81
+      }
+    return {Utilities::MPI::sum(e, state.grid.communicator)};
+  }
+
+  template <int dim>
   void
   Postprocessors<dim>::declare_parameters(ParameterHandler &prm)
   {
@@ -172,7 +215,7 @@ namespace impm
     prm.declare_entry(
       "List of postprocessors",
       "",
-      Patterns::MultipleSelection("energy|point displacement"),
+      Patterns::MultipleSelection("energy|point displacement|error norm"),
       "Comma list of postprocessors that add columns to statistics.csv.");
     prm.enter_subsection("Point displacement");
     prm.declare_entry(
@@ -181,6 +224,11 @@ namespace impm
       Patterns::Anything(),
       "Initial positions 'x[,y[,z]]; ...' whose nearest material points are "
       "tracked; columns displacement_<i>_<x|y|z>.");
+    prm.leave_subsection();
+    prm.enter_subsection("Error norm");
+    prm.enter_subsection("Exact displacement");
+    Functions::ParsedFunction<dim>::declare_parameters(prm, dim);
+    prm.leave_subsection();
     prm.leave_subsection();
     prm.leave_subsection();
   }
@@ -214,6 +262,13 @@ namespace impm
               "but Postprocess/Point displacement/Points is empty.");
           postprocessors.push_back(
             std::make_unique<PointDisplacementPostprocessor<dim>>(points));
+        }
+      else if (name == "error norm")
+        {
+          prm.enter_subsection("Error norm");
+          postprocessors.push_back(
+            std::make_unique<ErrorNormPostprocessor<dim>>(prm));
+          prm.leave_subsection();
         }
     prm.leave_subsection();
   }
@@ -251,6 +306,7 @@ namespace impm
 #define IMPM_INSTANTIATE(dim)                                                 \
   template class EnergyPostprocessor<dim>;                                    \
   template class PointDisplacementPostprocessor<dim>;                         \
+  template class ErrorNormPostprocessor<dim>;                                 \
   template class Postprocessors<dim>;                                         \
   template std::vector<Point<dim>> parse_point_list<dim>(const std::string &, \
                                                          const std::string &);

@@ -38,8 +38,9 @@ namespace impm
    *   neighbouring cells along each direction that holds material, with the
    *   decoupled directional masses of eq. 78; fully reconstructed nodal
    *   masses for USL, partly reconstructed ones for MUSL and USF, as seed 2
-   *   section 5.1 finds best. Where MUSL's coefficient is infinite (an
-   *   isolated point, eq. 77) the original step is used (alpha = 1). A pair across a refinement level
+   *   section 5.1 finds best. A pair holding a single point, for which
+   *   MUSL's coefficient is undefined (eq. 77), gets that point's exact
+   *   ratio, alpha = 2. A pair across a refinement level
    * change is evaluated as the cell alone (a neighbour without mass), which
    *   underestimates.
    * The minimum over all directions, pairs and ranks is returned.

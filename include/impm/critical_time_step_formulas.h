@@ -23,12 +23,13 @@ namespace impm
      */
     struct CellMoments
     {
-      double mass        = 0; ///< sum m_p (m_1 or m_2 of eq. 42)
-      double lower       = 0; ///< sum m_p (1 - s): the lower node's share
-      double upper       = 0; ///< sum m_p s: the upper node's share
-      double lower_lower = 0; ///< sum m_p (1 - s)^2
-      double lower_upper = 0; ///< sum m_p s (1 - s)
-      double upper_upper = 0; ///< sum m_p s^2
+      unsigned int n_points    = 0; ///< number of points
+      double       mass        = 0; ///< sum m_p (m_1 or m_2 of eq. 42)
+      double       lower       = 0; ///< sum m_p (1 - s): the lower node's share
+      double       upper       = 0; ///< sum m_p s: the upper node's share
+      double       lower_lower = 0; ///< sum m_p (1 - s)^2
+      double       lower_upper = 0; ///< sum m_p s (1 - s)
+      double       upper_upper = 0; ///< sum m_p s^2
       /// Largest squared sound speed (M + sigma_dd) / rho_p of the points
       /// (eq. 45, with eq. 73's modification when it is on).
       double max_sound_speed_squared = 0;
@@ -38,13 +39,14 @@ namespace impm
       void
       serialize(Archive &archive, const unsigned int)
       {
-        archive &mass &lower &upper &lower_lower &lower_upper &upper_upper
-          &max_sound_speed_squared;
+        archive &n_points &mass &lower &upper &lower_lower &lower_upper
+          &upper_upper &max_sound_speed_squared;
       }
 
       void
       add(const double m_p, const double s, const double sound_speed_squared)
       {
+        ++n_points;
         mass += m_p;
         lower += m_p * (1 - s);
         upper += m_p * s;

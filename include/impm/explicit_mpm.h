@@ -82,9 +82,19 @@ namespace impm
     void
     grid_velocity_from_momentum();
 
-    /// One full step of the scheme, ending with the sort into cells.
+    /**
+     * One full step of the scheme from t^n to t^n + @p dt, ending with the
+     * sort into cells. Leapfrog with the half-step bookkeeping of seed 2
+     * eq. 9-10: positions advance by dt = Delta t^{n+1/2}, velocities by
+     * Delta t^n = (Delta t^{n-1/2} + Delta t^{n+1/2}) / 2, so a time step
+     * that changes from step to step keeps second order and stability; the
+     * first step uses dt for both.
+     */
     void
     step(const StressUpdateScheme scheme, const double dt, const double time);
+
+    /// Delta t^{n-1/2}: the previous step's dt (0 before the first step).
+    double previous_dt = 0;
 
     Vector mass;
     Vector momentum;

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/parsed_function.h>
 #include <deal.II/base/point.h>
 
 #include <impm/background_grid.h>
@@ -76,6 +77,28 @@ namespace impm
   private:
     std::vector<Point<dim>>            requested;
     std::vector<types::particle_index> tracked_ids;
+  };
+
+  /**
+   * `error norm`: e = sum_p |u_p - u*_p|^2 V_p (seed 2 eq. 81), u_p the
+   * point's displacement and u*_p the `Exact displacement` function (dim
+   * components of x and t) at the point's initial position (the material
+   * coordinate, which the paper's small-deformation solutions use).
+   */
+  template <int dim>
+  class ErrorNormPostprocessor : public Postprocessor<dim>
+  {
+  public:
+    explicit ErrorNormPostprocessor(ParameterHandler &prm);
+
+    std::vector<std::string>
+    column_names() const override;
+
+    std::vector<double>
+    values(const SimulationState<dim> &state) const override;
+
+  private:
+    mutable Functions::ParsedFunction<dim> exact_displacement;
   };
 
   /// Owns subsection Postprocess and the selected postprocessors.
