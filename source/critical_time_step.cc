@@ -59,11 +59,14 @@ namespace impm
     prm.declare_entry(
       "Scheme",
       "USL",
-      Patterns::Selection("USF|USL|MUSL"),
+      Patterns::Selection("USF|USL|MUSL|moving mesh"),
       "Explicit MPM scheme (seed 2 section 2): when the particle stress is "
       "updated. USF: first, from the P2G grid velocity; USL: last, from the "
       "updated grid velocity; MUSL: last, from the grid velocity of the "
-      "remapped updated particle momentum (more stable, seed 2 section 4.2).");
+      "remapped updated particle momentum (more stable, seed 2 section "
+      "4.2); moving mesh: fully Lagrangian, the grid moves with the points "
+      "and they keep their cells (section 2.2, the verification mode: a FEM "
+      "with the points as quadrature points; USL's stress update).");
     prm.declare_entry(
       "Critical time step formula",
       "original",
@@ -122,23 +125,31 @@ namespace impm
   template <int dim>
   double
   CriticalTimeStep<dim>::critical_time_step(
-    const BackgroundGrid<dim> &grid,
-    const MaterialPoints<dim> &points,
-    const LinearElastic<dim>  &material) const
+    const BackgroundGrid<dim>                        &grid,
+    const MaterialPoints<dim>                        &points,
+    const LinearElastic<dim>                         &material,
+    const LinearAlgebra::distributed::Vector<double> *mesh_displacement) const
   {
-    const bool musl = scheme != "USL";
-    return critical_time_step(grid, points, material, formula, musl, !musl);
+    const bool musl = scheme == "MUSL" || scheme == "USF";
+    return critical_time_step(grid,
+                              points,
+                              material,
+                              formula,
+                              musl,
+                              !musl,
+                              mesh_displacement);
   }
 
   template <int dim>
   double
   CriticalTimeStep<dim>::critical_time_step(
-    const BackgroundGrid<dim>    &grid,
-    const MaterialPoints<dim>    &points,
-    const LinearElastic<dim>     &material,
-    const CriticalTimeStepFormula formula,
-    const bool                    musl,
-    const bool                    fully_reconstructed) const
+    const BackgroundGrid<dim>                        &grid,
+    const MaterialPoints<dim>                        &points,
+    const LinearElastic<dim>                         &material,
+    const CriticalTimeStepFormula                     formula,
+    const bool                                        musl,
+    const bool                                        fully_reconstructed,
+    const LinearAlgebra::distributed::Vector<double> *mesh_displacement) const
   {
     using namespace CriticalTimeStepFormulas;
     using Props               = ParticleProperties<dim>;
@@ -148,6 +159,29 @@ namespace impm
     const auto   h_over_c     = [](const double h, const double c2) {
       return c2 > 0 ? h / std::sqrt(c2)
                           : std::numeric_limits<double>::infinity();
+    };
+
+    // The cell's extent in direction d; in a moving mesh the shortest of
+    // its moved edges along d.
+    std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
+    const auto extent = [&](const auto &cell, const unsigned int d) {
+      if (mesh_displacement == nullptr)
+        return cell->extent_in_direction(d);
+      const typename DoFHandler<dim>::active_cell_iterator
+        dof_cell(&tria, cell->level(), cell->index(), &grid.dof_handler);
+      dof_cell->get_dof_indices(dofs);
+      double shortest = std::numeric_limits<double>::infinity();
+      for (unsigned int v = 0; v < GeometryInfo<dim>::vertices_per_cell; ++v)
+        if (((v >> d) & 1) == 0)
+          {
+            const unsigned int w    = v | (1u << d);
+            Tensor<1, dim>     edge = cell->vertex(w) - cell->vertex(v);
+            for (unsigned int c = 0; c < dim; ++c)
+              edge[c] += (*mesh_displacement)(dofs[grid.local_dof[w][c]]) -
+                         (*mesh_displacement)(dofs[grid.local_dof[v][c]]);
+            shortest = std::min(shortest, edge.norm());
+          }
+      return shortest;
     };
 
     // The directional moments of every locally owned cell (eq. 78).
@@ -177,13 +211,13 @@ namespace impm
         if (formula == CriticalTimeStepFormula::original)
           for (unsigned int d = 0; d < dim; ++d)
             dt = std::min(dt,
-                          h_over_c(cell->extent_in_direction(d),
+                          h_over_c(extent(cell, d),
                                    m[d].max_sound_speed_squared)); // eq. 45
         else if (formula == CriticalTimeStepFormula::one_cell)
           for (unsigned int d = 0; d < dim; ++d)
             dt = std::min(dt,
                           alpha_one_cell(m[d], m[d].lower, m[d].upper) *
-                            h_over_c(cell->extent_in_direction(d),
+                            h_over_c(extent(cell, d),
                                      m[d].max_sound_speed_squared)); // eq. 75
       }
 
@@ -269,9 +303,7 @@ namespace impm
                                : alpha_two_cell_musl(c1, c2, masses));
                   const double c2max = std::max(c1.max_sound_speed_squared,
                                                 c2.max_sound_speed_squared);
-                  dt                 = std::min(dt,
-                                alpha * h_over_c(cell->extent_in_direction(d),
-                                                 c2max));
+                  dt = std::min(dt, alpha * h_over_c(extent(cell, d), c2max));
                 }
           }
       }
@@ -280,14 +312,19 @@ namespace impm
 
   template <int dim>
   double
-  CriticalTimeStep<dim>::time_step(const BackgroundGrid<dim> &grid,
-                                   const MaterialPoints<dim> &points,
-                                   const LinearElastic<dim>  &material) const
+  CriticalTimeStep<dim>::time_step(
+    const BackgroundGrid<dim>                        &grid,
+    const MaterialPoints<dim>                        &points,
+    const LinearElastic<dim>                         &material,
+    const LinearAlgebra::distributed::Vector<double> *mesh_displacement) const
   {
     if (fixed_time_step > 0)
       return fixed_time_step;
     return std::min(maximum_time_step,
-                    cfl_number * critical_time_step(grid, points, material));
+                    cfl_number * critical_time_step(grid,
+                                                    points,
+                                                    material,
+                                                    mesh_displacement));
   }
 
   template class CriticalTimeStep<1>;

@@ -29,6 +29,47 @@ namespace impm
         inverse[d] = 1. / extent[d];
       return inverse;
     }
+
+    // Moving mesh (seed 2 section 2.2): the cell map moved by the nodal
+    // displacements u_v, F = I + sum_v u_v (x) dN_v/dX; the gradients in the
+    // current configuration are F^-T dN_v/dX.
+    template <int dim, std::size_t n_vertices>
+    void
+    map_gradients_to_deformed_cell(
+      std::array<std::array<double, dim>, n_vertices>       &gradient,
+      const std::array<std::array<double, dim>, n_vertices> &u)
+    {
+      Tensor<2, dim> F = unit_symmetric_tensor<dim>();
+      for (unsigned int v = 0; v < n_vertices; ++v)
+        for (unsigned int c = 0; c < dim; ++c)
+          for (unsigned int d = 0; d < dim; ++d)
+            F[c][d] += u[v][c] * gradient[v][d];
+      const Tensor<2, dim> F_inverse_transpose = transpose(invert(F));
+      for (unsigned int v = 0; v < n_vertices; ++v)
+        {
+          Tensor<1, dim> g;
+          for (unsigned int d = 0; d < dim; ++d)
+            g[d] = gradient[v][d];
+          g = F_inverse_transpose * g;
+          for (unsigned int d = 0; d < dim; ++d)
+            gradient[v][d] = g[d];
+        }
+    }
+
+    // The cell's nodal values of a ghosted nodal vector field.
+    template <int dim, std::size_t n_vertices>
+    std::array<std::array<double, dim>, n_vertices>
+    cell_values(
+      const LinearAlgebra::distributed::Vector<double>            &field,
+      const std::vector<types::global_dof_index>                  &dofs,
+      const std::array<std::array<unsigned int, dim>, n_vertices> &local_dof)
+    {
+      std::array<std::array<double, dim>, n_vertices> values;
+      for (unsigned int v = 0; v < n_vertices; ++v)
+        for (unsigned int c = 0; c < dim; ++c)
+          values[v][c] = field(dofs[local_dof[v][c]]);
+      return values;
+    }
   } // namespace
 
   StressUpdateScheme
@@ -40,8 +81,10 @@ namespace impm
       return StressUpdateScheme::USL;
     if (name == "MUSL")
       return StressUpdateScheme::MUSL;
+    if (name == "moving mesh")
+      return StressUpdateScheme::moving_mesh;
     throw InputError("Time stepping/Scheme = " + name +
-                     " is not one of USF, USL, MUSL.");
+                     " is not one of USF, USL, MUSL, moving mesh.");
   }
 
   template <int dim>
@@ -67,6 +110,8 @@ namespace impm
     velocity_old.reinit(mass);
     velocity_new.reinit(mass);
     velocity_stress.reinit(mass);
+    displacement.reinit(mass);
+    moving_mesh_started = false;
   }
 
   template <int dim>
@@ -92,6 +137,12 @@ namespace impm
             points.handler.n_particles_in_cell(cell) == 0)
           continue;
         const auto inverse_h = inverse_extents<dim>(cell);
+        cell->get_dof_indices(dof_indices);
+        std::array<std::array<double, dim>, n_vertices> u_cell{};
+        if (moving_mesh_started)
+          u_cell = cell_values<dim, n_vertices>(displacement,
+                                                dof_indices,
+                                                grid.local_dof);
 
         std::array<double, n_vertices>                  m{};
         std::array<std::array<double, dim>, n_vertices> p{}, f{};
@@ -99,6 +150,9 @@ namespace impm
           {
             const ArrayView<const double> props = particle.get_properties();
             shape.evaluate(particle.get_reference_location(), inverse_h);
+            if (moving_mesh_started)
+              map_gradients_to_deformed_cell<dim, n_vertices>(shape.gradient,
+                                                              u_cell);
             const double                  m_p = props[Props::mass];
             const double                  V_p = props[Props::volume];
             const SymmetricTensor<2, dim> sigma =
@@ -127,7 +181,6 @@ namespace impm
               local_momentum[i]    = p[v][c];
               local_force[i]       = f[v][c];
             }
-        cell->get_dof_indices(dof_indices);
         grid.hanging_node_constraints.distribute_local_to_global(local_mass,
                                                                  dof_indices,
                                                                  mass);
@@ -253,6 +306,11 @@ namespace impm
           continue;
         const auto inverse_h = inverse_extents<dim>(cell);
         cell->get_dof_indices(dof_indices);
+        std::array<std::array<double, dim>, n_vertices> u_cell{};
+        if (moving_mesh_started)
+          u_cell = cell_values<dim, n_vertices>(displacement,
+                                                dof_indices,
+                                                grid.local_dof);
         std::array<std::array<double, dim>, n_vertices> v_grid;
         for (unsigned int v = 0; v < n_vertices; ++v)
           for (unsigned int c = 0; c < dim; ++c)
@@ -264,6 +322,9 @@ namespace impm
             // The reference location is that of the step's start (the sort
             // comes last), so these are the shape functions N^n.
             shape.evaluate(particle.get_reference_location(), inverse_h);
+            if (moving_mesh_started)
+              map_gradients_to_deformed_cell<dim, n_vertices>(shape.gradient,
+                                                              u_cell);
             Tensor<2, dim> velocity_gradient;
             for (unsigned int v = 0; v < n_vertices; ++v)
               for (unsigned int c = 0; c < dim; ++c)
@@ -340,6 +401,10 @@ namespace impm
     const double dt_previous = previous_dt > 0 ? previous_dt : dt;
     switch (scheme)
       {
+        case StressUpdateScheme::moving_mesh:
+          step_moving_mesh(dt, dt_velocity, time);
+          previous_dt = dt;
+          return; // the points keep their cells: no sort
         case StressUpdateScheme::USF:
           particle_to_grid(/*forces=*/false);
           grid_velocity_from_momentum();
@@ -366,6 +431,93 @@ namespace impm
       }
     previous_dt = dt;
     points.sort_into_cells(grid, time + dt);
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::step_moving_mesh(const double dt,
+                                     const double dt_velocity,
+                                     const double time)
+  {
+    using Props                       = ParticleProperties<dim>;
+    constexpr unsigned int n_vertices = Q1Shape<dim>::n;
+    if (!moving_mesh_started)
+      {
+        // The nodal velocity v^{-1/2} from the particles, once; from then on
+        // the grid carries its own velocity and displacement.
+        particle_to_grid(/*forces=*/false);
+        update_grid(0., time);
+        mesh_velocity.reinit(velocity_new);
+        mesh_velocity       = velocity_new;
+        displacement        = 0;
+        moving_mesh_started = true;
+      }
+    Vector &velocity = mesh_velocity;  // v^{n-1/2}, becomes v^{n+1/2}
+    particle_to_grid(/*forces=*/true); // mass, forces in the moved cells
+    unsigned int n_bad = 0;
+    for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
+      {
+        const double m = mass.local_element(k);
+        velocity.local_element(k) =
+          m > 0 ? velocity.local_element(k) +
+                    dt_velocity * force.local_element(k) / m
+                : 0.; // eq. 10
+        if (!std::isfinite(velocity.local_element(k)))
+          ++n_bad;
+      }
+    if (Utilities::MPI::sum(n_bad, grid.communicator) > 0)
+      throw RunFailure("nodal velocities are not finite in the moving-mesh "
+                       "grid update at time " +
+                       Utilities::to_string(time) +
+                       " (dt = " + Utilities::to_string(dt) +
+                       "); the time step is above the critical one.");
+    velocity.zero_out_ghost_values();
+    grid.velocity_constraints.distribute(velocity);
+    velocity.update_ghost_values();
+
+    // Stress from v^{n+1/2} in the configuration of t^n (eq. 27-28), then
+    // the mesh moves: u^{n+1} = u^n + dt v^{n+1/2} (eq. 9).
+    update_stress(mesh_velocity, dt);
+    displacement.zero_out_ghost_values();
+    displacement.add(dt, mesh_velocity);
+    displacement.update_ghost_values();
+
+    // The points ride on the mesh: x_p = X_p + sum N u, v_p = sum N v.
+    const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
+    std::vector<types::global_dof_index> dof_indices(n_dofs);
+    Q1Shape<dim>                         shape;
+    for (const auto &cell : grid.dof_handler.active_cell_iterators())
+      {
+        if (!cell->is_locally_owned() ||
+            points.handler.n_particles_in_cell(cell) == 0)
+          continue;
+        cell->get_dof_indices(dof_indices);
+        const auto u         = cell_values<dim, n_vertices>(displacement,
+                                                    dof_indices,
+                                                    grid.local_dof);
+        const auto v         = cell_values<dim, n_vertices>(mesh_velocity,
+                                                    dof_indices,
+                                                    grid.local_dof);
+        const auto inverse_h = inverse_extents<dim>(cell);
+        for (auto &particle : points.handler.particles_in_cell(cell))
+          {
+            ArrayView<double> props = particle.get_properties();
+            shape.evaluate(particle.get_reference_location(), inverse_h);
+            Point<dim> x;
+            for (unsigned int c = 0; c < dim; ++c)
+              {
+                x[c]                       = props[Props::initial_position + c];
+                props[Props::velocity + c] = 0;
+              }
+            for (unsigned int w = 0; w < n_vertices; ++w)
+              for (unsigned int c = 0; c < dim; ++c)
+                {
+                  x[c] += shape.value[w] * u[w][c];
+                  props[Props::velocity + c] += shape.value[w] * v[w][c];
+                }
+            particle.set_location(x);
+          }
+      }
   }
 
   template class ExplicitMPM<1>;

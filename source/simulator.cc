@@ -227,7 +227,12 @@ namespace impm
 
     while (time < end_time - time_tolerance)
       {
-        dt = std::min(time_stepping.time_step(grid, points, material),
+        dt = std::min(time_stepping.time_step(grid,
+                                              points,
+                                              material,
+                                              mpm->moving_mesh_started
+                                                ? &mpm->displacement
+                                                : nullptr),
                       end_time - time);
         try
           {
@@ -235,7 +240,9 @@ namespace impm
               throw RunFailure(
                 "the time step dt = " + Utilities::to_string(dt) + " at time " +
                 Utilities::to_string(time) + " (step " + std::to_string(step) +
-                ") is not positive, finite and large enough to advance time.");
+                ") is not positive, finite and large enough to advance time: "
+                "the run "
+                "has become unstable; lower the CFL number.");
             mpm->step(parse_stress_update_scheme(time_stepping.scheme),
                       dt,
                       time);

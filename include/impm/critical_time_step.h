@@ -2,6 +2,8 @@
 
 #include <deal.II/base/parameter_handler.h>
 
+#include <deal.II/lac/la_parallel_vector.h>
+
 #include <impm/background_grid.h>
 #include <impm/critical_time_step_formulas.h>
 #include <impm/linear_elastic.h>
@@ -43,7 +45,9 @@ namespace impm
    *   ratio, alpha = 2. A pair across a refinement level
    * change is evaluated as the cell alone (a neighbour without mass), which
    *   underestimates.
-   * The minimum over all directions, pairs and ranks is returned.
+   * The minimum over all directions, pairs and ranks is returned. Scheme
+   * moving mesh uses USL's formulas in the moved cells (h = the shortest
+   * moved edge along the direction).
    */
   template <int dim>
   class CriticalTimeStep
@@ -55,11 +59,14 @@ namespace impm
     void
     parse_parameters(ParameterHandler &prm);
 
-    /// The critical time step of the formula (before the CFL number).
+    /// The critical time step of the formula (before the CFL number); in
+    /// a moving mesh, @p mesh_displacement moves the cells.
     double
     critical_time_step(const BackgroundGrid<dim> &grid,
                        const MaterialPoints<dim> &points,
-                       const LinearElastic<dim>  &material) const;
+                       const LinearElastic<dim>  &material,
+                       const LinearAlgebra::distributed::Vector<double>
+                         *mesh_displacement = nullptr) const;
 
     /// The critical time step of @p formula with the nodal masses chosen
     /// by @p fully_reconstructed (the stability analysis sweeps these).
@@ -69,13 +76,17 @@ namespace impm
                        const LinearElastic<dim>     &material,
                        const CriticalTimeStepFormula formula,
                        const bool                    musl,
-                       const bool                    fully_reconstructed) const;
+                       const bool                    fully_reconstructed,
+                       const LinearAlgebra::distributed::Vector<double>
+                         *mesh_displacement = nullptr) const;
 
     /// The step to take: fixed, or CFL x critical, capped by the maximum.
     double
     time_step(const BackgroundGrid<dim> &grid,
               const MaterialPoints<dim> &points,
-              const LinearElastic<dim>  &material) const;
+              const LinearElastic<dim>  &material,
+              const LinearAlgebra::distributed::Vector<double>
+                *mesh_displacement = nullptr) const;
 
     std::string             scheme  = "USL";
     CriticalTimeStepFormula formula = CriticalTimeStepFormula::original;

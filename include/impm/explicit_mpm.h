@@ -16,10 +16,12 @@ namespace impm
   /// 2).
   enum class StressUpdateScheme
   {
-    USF, ///< update stress first: from the grid velocity of the P2G momentum
-    USL, ///< update stress last: from the updated grid velocity
-    MUSL ///< modified USL: from the grid velocity of the remapped updated
-         ///< particle momentum (eq. 47-48)
+    USF,  ///< update stress first: from the grid velocity of the P2G momentum
+    USL,  ///< update stress last: from the updated grid velocity
+    MUSL, ///< modified USL: from the grid velocity of the remapped updated
+          ///< particle momentum (eq. 47-48)
+    moving_mesh ///< fully Lagrangian (section 2.2): the grid moves with the
+                ///< points, which keep their cells; USL stress update
   };
 
   StressUpdateScheme
@@ -96,6 +98,13 @@ namespace impm
     /// Delta t^{n-1/2}: the previous step's dt (0 before the first step).
     double previous_dt = 0;
 
+    /// Moving mesh: the nodal displacement u_I of the grid, and whether
+    /// the grid has started moving (then every gradient is taken in the
+    /// moved cells).
+    Vector displacement;
+    Vector mesh_velocity;
+    bool   moving_mesh_started = false;
+
     Vector mass;
     Vector momentum;
     Vector force;
@@ -105,6 +114,14 @@ namespace impm
     Vector velocity_stress;
 
   private:
+    /// The moving-mesh step (seed 2 section 2.2): a Lagrangian FEM with the
+    /// material points as quadrature points. The nodal velocity and
+    /// displacement persist; the points' reference locations never change.
+    void
+    step_moving_mesh(const double dt,
+                     const double dt_velocity,
+                     const double time);
+
     const BackgroundGrid<dim> &grid;
     MaterialPoints<dim>       &points;
     const LinearElastic<dim>  &material;
