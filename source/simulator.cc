@@ -227,13 +227,18 @@ namespace impm
 
     while (time < end_time - time_tolerance)
       {
-        dt = std::min(time_stepping.time_step(grid,
-                                              points,
-                                              material,
-                                              mpm->moving_mesh_started
-                                                ? &mpm->displacement
-                                                : nullptr),
-                      end_time - time);
+        const double step_size =
+          time_stepping.time_step(grid,
+                                  points,
+                                  material,
+                                  mpm->moving_mesh_started ? &mpm->displacement
+                                                           : nullptr);
+        dt = std::min(step_size, end_time - time);
+        if (dt == step_size)
+          {
+            smallest_dt = std::min(smallest_dt, dt);
+            largest_dt  = std::max(largest_dt, dt);
+          }
         try
           {
             if (!(dt > 0) || !std::isfinite(dt) || time + dt == time)
@@ -313,6 +318,9 @@ namespace impm
                         << format_seconds(stepping_wall_time) << " ("
                         << std::setprecision(4) << rate / 1e6
                         << " million particle-steps/s per core)";
+        if (largest_dt > 0)
+          progress_stream << ", dt from " << std::setprecision(3) << smallest_dt
+                          << " to " << largest_dt << " s";
         if (points.n_removed() > 0)
           progress_stream << ", " << points.n_removed()
                           << " material points left through open boundaries";

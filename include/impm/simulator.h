@@ -12,6 +12,7 @@
 #include <impm/postprocessors.h>
 #include <impm/stability_analysis.h>
 
+#include <limits>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -71,6 +72,10 @@ namespace impm
     /// Wall time of the time loop alone (set-up excluded), seconds.
     double             stepping_wall_time = 0;
     unsigned long long particle_steps     = 0;
+    /// The smallest and largest step taken (the last, cut to End time,
+    /// not counted).
+    double smallest_dt = std::numeric_limits<double>::infinity();
+    double largest_dt  = 0;
 
   private:
     MPI_Comm                           communicator;
