@@ -45,6 +45,9 @@ namespace impm
    *   ratio, alpha = 2. A pair across a refinement level
    * change is evaluated as the cell alone (a neighbour without mass), which
    *   underestimates.
+   * A node on a wall that holds the normal velocity (no slip, free slip,
+   * fixed) has no degree of freedom in that direction and enters with an
+   * infinite mass, as in the exact eigenproblem of StabilityAnalysis.
    * The minimum over all directions, pairs and ranks is returned. Scheme
    * moving mesh uses USL's formulas in the moved cells (h = the shortest
    * moved edge along the direction).
