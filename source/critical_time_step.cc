@@ -30,24 +30,6 @@ namespace impm
       return neighbor;
     }
 
-    // Whether the velocity normal to face f of the cell is held by a wall:
-    // such a node carries no degree of freedom in that direction, which the
-    // formulas express as an infinite nodal mass (1 / M = 0).
-    template <int dim>
-    bool
-    normal_velocity_held(
-      const BackgroundGrid<dim>                               &grid,
-      const typename Triangulation<dim>::active_cell_iterator &cell,
-      const unsigned int                                       f)
-    {
-      if (!cell->at_boundary(f))
-        return false;
-      const BoundaryType type =
-        grid.boundary_types[cell->face(f)->boundary_id()];
-      return type == BoundaryType::no_slip || type == BoundaryType::free_slip ||
-             type == BoundaryType::fixed;
-    }
-
     // Copies per-cell data of the locally owned cells to the ghost cells
     // of the other ranks (no-op on a serial triangulation).
     template <int dim, typename T>
@@ -202,8 +184,6 @@ namespace impm
       return shortest;
     };
 
-    const double held = std::numeric_limits<double>::infinity();
-
     // The directional moments of every locally owned cell (eq. 78).
     moments.assign(tria.n_active_cells(), Moments());
     for (const auto &cell : tria.active_cell_iterators())
@@ -235,15 +215,10 @@ namespace impm
                                    m[d].max_sound_speed_squared)); // eq. 45
         else if (formula == CriticalTimeStepFormula::one_cell)
           for (unsigned int d = 0; d < dim; ++d)
-            dt = std::min(
-              dt,
-              alpha_one_cell(
-                m[d],
-                normal_velocity_held(grid, cell, 2 * d) ? held : m[d].lower,
-                normal_velocity_held(grid, cell, 2 * d + 1) ? held
-                                                            : m[d].upper) *
-                h_over_c(extent(cell, d),
-                         m[d].max_sound_speed_squared)); // eq. 75
+            dt = std::min(dt,
+                          alpha_one_cell(m[d], m[d].lower, m[d].upper) *
+                            h_over_c(extent(cell, d),
+                                     m[d].max_sound_speed_squared)); // eq. 75
       }
 
     if (formula == CriticalTimeStepFormula::two_cell)
@@ -316,18 +291,6 @@ namespace impm
                             ? face_masses[neighbor->active_cell_index()][d][1]
                             : 0.};
                     }
-                  // Nodes on a wall that holds the normal velocity.
-                  const auto lower_cell = side == 0 ? neighbor : cell;
-                  const auto upper_cell = side == 0 ? cell : neighbor;
-                  if (lower_cell.state() == IteratorState::valid &&
-                      normal_velocity_held(grid, lower_cell, 2 * d))
-                    masses.left = held;
-                  if (upper_cell.state() == IteratorState::valid &&
-                      normal_velocity_held(grid, upper_cell, 2 * d + 1))
-                    masses.right = held;
-                  if (!has_neighbor &&
-                      normal_velocity_held(grid, cell, 2 * d + side))
-                    masses.middle = held;
                   // A single point in the pair: MUSL's remapped field of one
                   // point is rigid (eq. 77, K_eq = 0), and what stiffness a
                   // fixed node gives it has the exact ratio 2 for any xi

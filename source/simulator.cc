@@ -193,8 +193,6 @@ namespace impm
       {
         grid.create_triangulation();
         grid.setup_dofs();
-        std::error_code code;
-        std::filesystem::create_directories(output_directory, code);
         stability_analysis.run(grid,
                                material,
                                output_directory,

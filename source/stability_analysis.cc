@@ -9,6 +9,7 @@
 #include <impm/stability_analysis.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <iomanip>
 
@@ -276,6 +277,9 @@ namespace impm
           {xi, exact / original, 1., one_cell / original, two_cell / original});
       }
 
+    // The folder only now, so that bad input leaves nothing behind.
+    std::error_code code;
+    std::filesystem::create_directories(output_directory, code);
     const std::string path = output_directory + "/stability.csv";
     write_file_atomically(path, [&](std::ostream &out) {
       out << "xi,R_exact,R_original,R_one_cell,R_two_cell\n"

@@ -45,9 +45,12 @@ namespace impm
    *   ratio, alpha = 2. A pair across a refinement level
    * change is evaluated as the cell alone (a neighbour without mass), which
    *   underestimates.
-   * A node on a wall that holds the normal velocity (no slip, free slip,
-   * fixed) has no degree of freedom in that direction and enters with an
-   * infinite mass, as in the exact eigenproblem of StabilityAnalysis.
+   * As in seed 2, the nodal masses are those of the reconstruction whatever
+   * the boundary conditions: a node on a wall that holds its velocity
+   * counts with its mass, although it has no degree of freedom. This
+   * underestimates next to walls (the exact ratio removes the node, see
+   * benchmarks/stability); treating such nodes as infinitely heavy was
+   * tried and made USL fail at impacts on walls at CFL 0.5-0.8.
    * The minimum over all directions, pairs and ranks is returned. Scheme
    * moving mesh uses USL's formulas in the moved cells (h = the shortest
    * moved edge along the direction).
