@@ -205,7 +205,12 @@ namespace impm
                 const double modulus =
                   wave_modulus +
                   (sound_speed_modification ? props[Props::stress + d] : 0.);
-                m[d].add(props[Props::mass], s[d], std::max(modulus, 0.) / rho);
+                const double c2 = std::max(modulus, 0.) / rho;
+                if (formula == CriticalTimeStepFormula::original)
+                  m[d].max_sound_speed_squared =
+                    std::max(m[d].max_sound_speed_squared, c2);
+                else
+                  m[d].add(props[Props::mass], s[d], c2);
               }
           }
         if (formula == CriticalTimeStepFormula::original)
@@ -223,12 +228,26 @@ namespace impm
 
     if (formula == CriticalTimeStepFormula::two_cell)
       {
+        // The pair neighbours of every cell (active cell index, or -1),
+        // found once per grid: iterator lookups cost more than the
+        // formulas themselves.
+        if (neighbors.size() != tria.n_active_cells())
+          {
+            neighbors.assign(tria.n_active_cells(), {});
+            for (const auto &cell : tria.active_cell_iterators())
+              for (unsigned int f = 0; f < 2 * dim; ++f)
+                {
+                  const auto n = pair_neighbor<dim>(cell, f);
+                  neighbors[cell->active_cell_index()][f] =
+                    n.state() == IteratorState::valid
+                      ? static_cast<int>(n->active_cell_index())
+                      : -1;
+                }
+          }
         exchange_to_ghosts(tria, moments);
         const Moments empty{};
-        const auto    moments_of = [&](const auto &cell) -> const Moments    &{
-          return cell.state() == IteratorState::valid
-                      ? moments[cell->active_cell_index()]
-                      : empty;
+        const auto    moments_of = [&](const int index) -> const Moments    &{
+          return index >= 0 ? moments[index] : empty;
         };
 
         // Fully reconstructed directional masses of each cell's lower and
@@ -242,12 +261,9 @@ namespace impm
                   {
                     const auto &own = moments[cell->active_cell_index()][d];
                     auto &faces     = face_masses[cell->active_cell_index()][d];
-                    faces[0] =
-                      own.lower +
-                      moments_of(pair_neighbor<dim>(cell, 2 * d))[d].upper;
-                    faces[1] =
-                      own.upper +
-                      moments_of(pair_neighbor<dim>(cell, 2 * d + 1))[d].lower;
+                    const auto &near = neighbors[cell->active_cell_index()];
+                    faces[0] = own.lower + moments_of(near[2 * d])[d].upper;
+                    faces[1] = own.upper + moments_of(near[2 * d + 1])[d].lower;
                   }
             exchange_to_ghosts(tria, face_masses);
           }
@@ -262,9 +278,9 @@ namespace impm
             for (unsigned int d = 0; d < dim; ++d)
               for (unsigned int side = 0; side < 2; ++side)
                 {
-                  const auto neighbor = pair_neighbor<dim>(cell, 2 * d + side);
-                  const bool has_neighbor =
-                    neighbor.state() == IteratorState::valid;
+                  const int neighbor =
+                    neighbors[cell->active_cell_index()][2 * d + side];
+                  const bool         has_neighbor = neighbor >= 0;
                   const CellMoments &own =
                     moments[cell->active_cell_index()][d];
                   const CellMoments &other = moments_of(neighbor)[d];
@@ -277,19 +293,15 @@ namespace impm
                       const auto &faces =
                         face_masses[cell->active_cell_index()][d];
                       if (side == 0)
-                        masses = {
-                          has_neighbor
-                            ? face_masses[neighbor->active_cell_index()][d][0]
-                            : 0.,
-                          faces[0],
-                          faces[1]};
+                        masses = {has_neighbor ? face_masses[neighbor][d][0]
+                                               : 0.,
+                                  faces[0],
+                                  faces[1]};
                       else
-                        masses = {
-                          faces[0],
-                          faces[1],
-                          has_neighbor
-                            ? face_masses[neighbor->active_cell_index()][d][1]
-                            : 0.};
+                        masses = {faces[0],
+                                  faces[1],
+                                  has_neighbor ? face_masses[neighbor][d][1]
+                                               : 0.};
                     }
                   // A single point in the pair: MUSL's remapped field of one
                   // point is rigid (eq. 77, K_eq = 0), and what stiffness a

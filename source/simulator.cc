@@ -225,12 +225,14 @@ namespace impm
 
     while (time < end_time - time_tolerance)
       {
+        const double formula_start = wall_clock();
         const double step_size =
           time_stepping.time_step(grid,
                                   points,
                                   material,
                                   mpm->moving_mesh_started ? &mpm->displacement
                                                            : nullptr);
+        time_step_wall_time += wall_clock() - formula_start;
         dt = std::min(step_size, end_time - time);
         if (dt == step_size)
           {
@@ -319,6 +321,11 @@ namespace impm
         if (largest_dt > 0)
           progress_stream << ", dt from " << std::setprecision(3) << smallest_dt
                           << " to " << largest_dt << " s";
+        if (time_stepping.fixed_time_step == 0)
+          progress_stream << ", " << std::setprecision(2)
+                          << 100 * time_step_wall_time /
+                               std::max(stepping_wall_time, 1e-300)
+                          << "% of it in the critical time step";
         if (points.n_removed() > 0)
           progress_stream << ", " << points.n_removed()
                           << " material points left through open boundaries";

@@ -11,7 +11,7 @@ Besides impm's columns, the fully-reconstructed-mass panels of the USL figures
 show the one-cell formula (eq. 75) evaluated with fully reconstructed nodal
 masses, which the paper plots in Figs. 5D-F, 6 and 7; impm's R_one_cell
 always uses the cell's own points (the paper's "1-cell formula" masses,
-M_I = 0.005 kg at xi_r = -0.99). Both give the fixed end node 1 / M = 0. This script recomputes impm's R_one_cell the
+M_I = 0.005 kg at xi_r = -0.99). This script recomputes impm's R_one_cell the
 same way first and stops if it does not match, so the extra curve is the same
 formula with only the masses changed.
 """
@@ -46,8 +46,7 @@ def load(out):
 def one_cell_1d(case, xi_r, full):
     """Eq. 75 over all cells of a 1D case (m_p = 1 kg, h = 1 m, R = alpha).
 
-    The fixed Right end (node n, test_1d.prm) enters with 1 / M = 0, as in
-    impm: the exact problem has no degree of freedom there."""
+    As in impm (and seed 2), the fixed Right end node counts with its mass."""
     n, red, blue = int(case["cells"]), int(case["red"]), int(case["blue"])
     xi = [0.0] * n
     xi[blue] = float(case["xi_b"])
@@ -61,8 +60,6 @@ def one_cell_1d(case, xi_r, full):
     best = math.inf
     for c in range(n):
         a, b = (nodal[c], nodal[c + 1]) if full else (lower[c], upper[c])
-        if c == n - 1:
-            b = math.inf
         s = (1 / a if a > 0 else 0) + (1 / b if b > 0 else 0)
         if s > 0:
             best = min(best, 2 / math.sqrt(s))

@@ -107,5 +107,9 @@ namespace impm
     /// reconstructed masses of the cell's lower and upper faces.
     mutable std::vector<Moments>                                moments;
     mutable std::vector<std::array<std::array<double, 2>, dim>> face_masses;
+    /// Per active cell index: the active cell index of the pair neighbour
+    /// across each face, -1 where there is none; rebuilt when the number
+    /// of active cells changes.
+    mutable std::vector<std::array<int, 2 * dim>> neighbors;
   };
 } // namespace impm

@@ -76,6 +76,8 @@ namespace impm
     /// not counted).
     double smallest_dt = std::numeric_limits<double>::infinity();
     double largest_dt  = 0;
+    /// Wall time spent evaluating the critical time step formula.
+    double time_step_wall_time = 0;
 
   private:
     MPI_Comm                           communicator;
