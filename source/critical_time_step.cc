@@ -128,7 +128,8 @@ namespace impm
     const BackgroundGrid<dim>                        &grid,
     const MaterialPoints<dim>                        &points,
     const LinearElastic<dim>                         &material,
-    const LinearAlgebra::distributed::Vector<double> *mesh_displacement) const
+    const LinearAlgebra::distributed::Vector<double> *mesh_displacement,
+    const bool                                        use_collected_sums) const
   {
     const bool musl = scheme == "MUSL" || scheme == "USF";
     return critical_time_step(grid,
@@ -137,7 +138,8 @@ namespace impm
                               formula,
                               musl,
                               !musl,
-                              mesh_displacement);
+                              mesh_displacement,
+                              use_collected_sums);
   }
 
   template <int dim>
@@ -149,7 +151,8 @@ namespace impm
     const CriticalTimeStepFormula                     formula,
     const bool                                        musl,
     const bool                                        fully_reconstructed,
-    const LinearAlgebra::distributed::Vector<double> *mesh_displacement) const
+    const LinearAlgebra::distributed::Vector<double> *mesh_displacement,
+    const bool                                        use_collected_sums) const
   {
     using namespace CriticalTimeStepFormulas;
     using Props               = ParticleProperties<dim>;
@@ -164,9 +167,11 @@ namespace impm
     // The cell's extent in direction d; in a moving mesh the shortest of
     // its moved edges along d.
     std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
-    const auto extent = [&](const auto &cell, const unsigned int d) {
+    update_cell_table(tria);
+    const auto extent = [&](const unsigned int index, const unsigned int d) {
       if (mesh_displacement == nullptr)
-        return cell->extent_in_direction(d);
+        return cell_extents[index][d];
+      const auto &cell = cells[index];
       const typename DoFHandler<dim>::active_cell_iterator
         dof_cell(&tria, cell->level(), cell->index(), &grid.dof_handler);
       dof_cell->get_dof_indices(dofs);
@@ -184,35 +189,30 @@ namespace impm
       return shortest;
     };
 
-    // The directional moments of every locally owned cell (eq. 78).
-    moments.assign(tria.n_active_cells(), Moments());
-    for (const auto &cell : tria.active_cell_iterators())
+    // The directional moments of every locally owned cell (eq. 78): from
+    // the sums the step's first P2G pass collected, or collected here.
+    if (!use_collected_sums)
       {
-        if (!cell->is_locally_owned() ||
-            points.handler.n_particles_in_cell(cell) == 0)
-          continue;
-        Moments &m = moments[cell->active_cell_index()];
-        for (const auto &particle : points.handler.particles_in_cell(cell))
+        begin_sums(tria, material, formula);
+        for (const auto &cell : tria.active_cell_iterators())
           {
-            const auto       props = particle.get_properties();
-            const Point<dim> s     = particle.get_reference_location();
-            const double     rho   = props[Props::mass] / props[Props::volume];
-            for (unsigned int d = 0; d < dim; ++d)
+            if (!cell->is_locally_owned() ||
+                points.handler.n_particles_in_cell(cell) == 0)
+              continue;
+            for (const auto &particle : points.handler.particles_in_cell(cell))
               {
-                // Eq. 73: M + sigma_dd (the diagonal comes first in the
-                // unrolled symmetric tensor); a point compressed beyond
-                // its modulus sets no limit.
-                const double modulus =
-                  wave_modulus +
-                  (sound_speed_modification ? props[Props::stress + d] : 0.);
-                const double c2 = std::max(modulus, 0.) / rho;
-                if (formula == CriticalTimeStepFormula::original)
-                  m[d].max_sound_speed_squared =
-                    std::max(m[d].max_sound_speed_squared, c2);
-                else
-                  m[d].add(props[Props::mass], s[d], c2);
+                const auto props = particle.get_properties();
+                add_point(cell->active_cell_index(),
+                          props[Props::mass],
+                          props[Props::volume],
+                          particle.get_reference_location(),
+                          &props[Props::stress]);
               }
           }
+      }
+    for (const unsigned int cell : touched) // the cells holding points
+      {
+        const Moments &m = moments[cell];
         if (formula == CriticalTimeStepFormula::original)
           for (unsigned int d = 0; d < dim; ++d)
             dt = std::min(dt,
@@ -228,22 +228,6 @@ namespace impm
 
     if (formula == CriticalTimeStepFormula::two_cell)
       {
-        // The pair neighbours of every cell (active cell index, or -1),
-        // found once per grid: iterator lookups cost more than the
-        // formulas themselves.
-        if (neighbors.size() != tria.n_active_cells())
-          {
-            neighbors.assign(tria.n_active_cells(), {});
-            for (const auto &cell : tria.active_cell_iterators())
-              for (unsigned int f = 0; f < 2 * dim; ++f)
-                {
-                  const auto n = pair_neighbor<dim>(cell, f);
-                  neighbors[cell->active_cell_index()][f] =
-                    n.state() == IteratorState::valid
-                      ? static_cast<int>(n->active_cell_index())
-                      : -1;
-                }
-          }
         exchange_to_ghosts(tria, moments);
         const Moments empty{};
         const auto    moments_of = [&](const int index) -> const Moments    &{
@@ -255,13 +239,13 @@ namespace impm
         if (fully_reconstructed)
           {
             face_masses.assign(tria.n_active_cells(), {});
-            for (const auto &cell : tria.active_cell_iterators())
-              if (cell->is_locally_owned())
+            for (unsigned int cell = 0; cell < cells.size(); ++cell)
+              if (owned[cell])
                 for (unsigned int d = 0; d < dim; ++d)
                   {
-                    const auto &own = moments[cell->active_cell_index()][d];
-                    auto &faces     = face_masses[cell->active_cell_index()][d];
-                    const auto &near = neighbors[cell->active_cell_index()];
+                    const auto &own   = moments[cell][d];
+                    auto       &faces = face_masses[cell][d];
+                    const auto &near  = neighbors[cell];
                     faces[0] = own.lower + moments_of(near[2 * d])[d].upper;
                     faces[1] = own.upper + moments_of(near[2 * d + 1])[d].lower;
                   }
@@ -270,28 +254,22 @@ namespace impm
 
         // Every pair (lower, upper) along direction d that has a locally
         // owned cell with material; a missing neighbour is a massless cell.
-        for (const auto &cell : tria.active_cell_iterators())
+        for (const unsigned int cell : touched)
           {
-            if (!cell->is_locally_owned() ||
-                points.handler.n_particles_in_cell(cell) == 0)
-              continue;
             for (unsigned int d = 0; d < dim; ++d)
               for (unsigned int side = 0; side < 2; ++side)
                 {
-                  const int neighbor =
-                    neighbors[cell->active_cell_index()][2 * d + side];
+                  const int          neighbor = neighbors[cell][2 * d + side];
                   const bool         has_neighbor = neighbor >= 0;
-                  const CellMoments &own =
-                    moments[cell->active_cell_index()][d];
-                  const CellMoments &other = moments_of(neighbor)[d];
-                  const CellMoments &c1    = side == 0 ? other : own;
-                  const CellMoments &c2    = side == 0 ? own : other;
+                  const CellMoments &own          = moments[cell][d];
+                  const CellMoments &other        = moments_of(neighbor)[d];
+                  const CellMoments &c1           = side == 0 ? other : own;
+                  const CellMoments &c2           = side == 0 ? own : other;
 
                   PairNodalMasses masses = partly_reconstructed(c1, c2);
                   if (fully_reconstructed)
                     {
-                      const auto &faces =
-                        face_masses[cell->active_cell_index()][d];
+                      const auto &faces = face_masses[cell][d];
                       if (side == 0)
                         masses = {has_neighbor ? face_masses[neighbor][d][0]
                                                : 0.,
@@ -323,12 +301,66 @@ namespace impm
   }
 
   template <int dim>
+  void
+  CriticalTimeStep<dim>::begin_sums(const Triangulation<dim>     &tria,
+                                    const LinearElastic<dim>     &material,
+                                    const CriticalTimeStepFormula formula) const
+  {
+    update_cell_table(tria);
+    // Clear only what the last sums touched (the ghost entries are
+    // overwritten by every exchange).
+    for (const unsigned int cell : touched)
+      {
+        moments[cell]    = Moments();
+        is_touched[cell] = 0;
+      }
+    touched.clear();
+    sums_wave_modulus = material.wave_modulus();
+    sums_full_moments = formula != CriticalTimeStepFormula::original;
+  }
+
+  template <int dim>
+  void
+  CriticalTimeStep<dim>::update_cell_table(const Triangulation<dim> &tria) const
+  {
+    if (cells.size() == tria.n_active_cells())
+      return;
+    const unsigned int n = tria.n_active_cells();
+    cells.resize(n);
+    cell_extents.resize(n);
+    owned.assign(n, 0);
+    neighbors.assign(n, {});
+    moments.assign(n, Moments());
+    is_touched.assign(n, 0);
+    touched.clear();
+    for (const auto &cell : tria.active_cell_iterators())
+      {
+        const unsigned int index = cell->active_cell_index();
+        cells[index]             = cell;
+        owned[index]             = cell->is_locally_owned();
+        if (cell->is_artificial())
+          continue;
+        for (unsigned int d = 0; d < dim; ++d)
+          cell_extents[index][d] = cell->extent_in_direction(d);
+        for (unsigned int f = 0; f < 2 * dim; ++f)
+          {
+            const auto neighbor = pair_neighbor<dim>(cell, f);
+            neighbors[index][f] =
+              neighbor.state() == IteratorState::valid
+                ? static_cast<int>(neighbor->active_cell_index())
+                : -1;
+          }
+      }
+  }
+
+  template <int dim>
   double
   CriticalTimeStep<dim>::time_step(
     const BackgroundGrid<dim>                        &grid,
     const MaterialPoints<dim>                        &points,
     const LinearElastic<dim>                         &material,
-    const LinearAlgebra::distributed::Vector<double> *mesh_displacement) const
+    const LinearAlgebra::distributed::Vector<double> *mesh_displacement,
+    const bool                                        use_collected_sums) const
   {
     if (fixed_time_step > 0)
       return fixed_time_step;
@@ -336,7 +368,8 @@ namespace impm
                     cfl_number * critical_time_step(grid,
                                                     points,
                                                     material,
-                                                    mesh_displacement));
+                                                    mesh_displacement,
+                                                    use_collected_sums));
   }
 
   template class CriticalTimeStep<1>;

@@ -116,9 +116,11 @@ namespace impm
 
   template <int dim>
   void
-  ExplicitMPM<dim>::particle_to_grid(const bool forces)
+  ExplicitMPM<dim>::particle_to_grid(const bool forces,
+                                     const bool collect_time_step_sums)
   {
-    using Props                       = ParticleProperties<dim>;
+    const bool collect = collect_time_step_sums && time_step_sums != nullptr;
+    using Props        = ParticleProperties<dim>;
     constexpr unsigned int n_vertices = Q1Shape<dim>::n;
     const unsigned int     n_dofs     = grid.fe.n_dofs_per_cell();
 
@@ -149,12 +151,19 @@ namespace impm
         for (const auto &particle : points.handler.particles_in_cell(cell))
           {
             const ArrayView<const double> props = particle.get_properties();
-            shape.evaluate(particle.get_reference_location(), inverse_h);
+            const Point<dim> reference = particle.get_reference_location();
+            shape.evaluate(reference, inverse_h);
             if (moving_mesh_started)
               map_gradients_to_deformed_cell<dim, n_vertices>(shape.gradient,
                                                               u_cell);
-            const double                  m_p = props[Props::mass];
-            const double                  V_p = props[Props::volume];
+            const double m_p = props[Props::mass];
+            const double V_p = props[Props::volume];
+            if (collect) // the critical time step's sums, in the same pass
+              time_step_sums->add_point(cell->active_cell_index(),
+                                        m_p,
+                                        V_p,
+                                        reference,
+                                        &props[Props::stress]);
             const SymmetricTensor<2, dim> sigma =
               read_symmetric_tensor<dim>(&props[Props::stress]);
             for (unsigned int v = 0; v < n_vertices; ++v)
@@ -390,23 +399,33 @@ namespace impm
   }
 
   template <int dim>
-  void
-  ExplicitMPM<dim>::step(const StressUpdateScheme scheme,
-                         const double             dt,
-                         const double             time)
+  double
+  ExplicitMPM<dim>::step(const StressUpdateScheme       scheme,
+                         const std::function<double()> &choose_time_step,
+                         const double                   time)
   {
-    // Delta t^n of eq. 10 for the velocities; Delta t^{n-1/2} for USF's
-    // stress, which takes the particles from t^{n-1} to t^n.
-    const double dt_velocity = previous_dt > 0 ? 0.5 * (previous_dt + dt) : dt;
-    const double dt_previous = previous_dt > 0 ? previous_dt : dt;
+    if (time_step_sums != nullptr)
+      time_step_sums->begin_sums(grid.get_triangulation(),
+                                 material,
+                                 time_step_sums->formula);
+    // After the first P2G, which collects the formula's sums: dt, Delta t^n
+    // of eq. 10 for the velocities, and Delta t^{n-1/2} for USF's stress,
+    // which takes the particles from t^{n-1} to t^n.
+    double     dt = 0, dt_velocity = 0, dt_previous = 0;
+    const auto choose = [&]() {
+      dt          = choose_time_step();
+      dt_velocity = previous_dt > 0 ? 0.5 * (previous_dt + dt) : dt;
+      dt_previous = previous_dt > 0 ? previous_dt : dt;
+    };
     switch (scheme)
       {
         case StressUpdateScheme::moving_mesh:
-          step_moving_mesh(dt, dt_velocity, time);
+          step_moving_mesh(choose, dt, dt_velocity, time);
           previous_dt = dt;
-          return; // the points keep their cells: no sort
+          return dt; // the points keep their cells: no sort
         case StressUpdateScheme::USF:
-          particle_to_grid(/*forces=*/false);
+          particle_to_grid(/*forces=*/false, /*collect=*/true);
+          choose();
           grid_velocity_from_momentum();
           update_stress(velocity_stress, dt_previous);
           particle_to_grid(/*forces=*/true);
@@ -414,13 +433,15 @@ namespace impm
           grid_to_particles(dt);
           break;
         case StressUpdateScheme::USL:
-          particle_to_grid();
+          particle_to_grid(/*forces=*/true, /*collect=*/true);
+          choose();
           update_grid(dt_velocity, time);
           grid_to_particles(dt);
           update_stress(velocity_new, dt);
           break;
         case StressUpdateScheme::MUSL:
-          particle_to_grid();
+          particle_to_grid(/*forces=*/true, /*collect=*/true);
+          choose();
           update_grid(dt_velocity, time);
           grid_to_particles(dt);
           // Remap the updated particle momentum with the same N^n (eq. 48).
@@ -431,13 +452,15 @@ namespace impm
       }
     previous_dt = dt;
     points.sort_into_cells(grid, time + dt);
+    return dt;
   }
 
   template <int dim>
   void
-  ExplicitMPM<dim>::step_moving_mesh(const double dt,
-                                     const double dt_velocity,
-                                     const double time)
+  ExplicitMPM<dim>::step_moving_mesh(const std::function<void()> &choose,
+                                     const double                &dt,
+                                     const double                &dt_velocity,
+                                     const double                 time)
   {
     using Props                       = ParticleProperties<dim>;
     constexpr unsigned int n_vertices = Q1Shape<dim>::n;
@@ -452,8 +475,10 @@ namespace impm
         displacement        = 0;
         moving_mesh_started = true;
       }
-    Vector &velocity = mesh_velocity;  // v^{n-1/2}, becomes v^{n+1/2}
-    particle_to_grid(/*forces=*/true); // mass, forces in the moved cells
+    Vector &velocity = mesh_velocity; // v^{n-1/2}, becomes v^{n+1/2}
+    // Mass and forces in the moved cells, and the formula's sums.
+    particle_to_grid(/*forces=*/true, /*collect=*/true);
+    choose();
     unsigned int n_bad = 0;
     for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
       {

@@ -124,6 +124,8 @@ namespace impm
     grid.setup_dofs();
     points.seed(grid, material.density);
     mpm = std::make_unique<ExplicitMPM<dim>>(grid, points, material, gravity);
+    if (time_stepping.fixed_time_step == 0)
+      mpm->time_step_sums = &time_stepping;
     mpm->reinit_nodal_fields();
     postprocessors.initialize({grid, points, time});
 
@@ -225,31 +227,37 @@ namespace impm
 
     while (time < end_time - time_tolerance)
       {
-        const double formula_start = wall_clock();
-        const double step_size =
-          time_stepping.time_step(grid,
-                                  points,
-                                  material,
-                                  mpm->moving_mesh_started ? &mpm->displacement
-                                                           : nullptr);
-        time_step_wall_time += wall_clock() - formula_start;
-        dt = std::min(step_size, end_time - time);
-        if (dt == step_size)
-          {
-            smallest_dt = std::min(smallest_dt, dt);
-            largest_dt  = std::max(largest_dt, dt);
-          }
+        // The step is chosen inside mpm->step, right after the P2G pass
+        // that collected the formula's per-cell sums.
+        const auto choose_time_step = [&]() {
+          const double formula_start = wall_clock();
+          const double step_size =
+            time_stepping.time_step(grid,
+                                    points,
+                                    material,
+                                    mpm->moving_mesh_started
+                                      ? &mpm->displacement
+                                      : nullptr,
+                                    /*use_collected_sums=*/true);
+          time_step_wall_time += wall_clock() - formula_start;
+          dt = std::min(step_size, end_time - time);
+          if (dt == step_size)
+            {
+              smallest_dt = std::min(smallest_dt, dt);
+              largest_dt  = std::max(largest_dt, dt);
+            }
+          if (!(dt > 0) || !std::isfinite(dt) || time + dt == time)
+            throw RunFailure(
+              "the time step dt = " + Utilities::to_string(dt) + " at time " +
+              Utilities::to_string(time) + " (step " + std::to_string(step) +
+              ") is not positive, finite and large enough to advance time: "
+              "the run has become unstable; lower the CFL number.");
+          return dt;
+        };
         try
           {
-            if (!(dt > 0) || !std::isfinite(dt) || time + dt == time)
-              throw RunFailure(
-                "the time step dt = " + Utilities::to_string(dt) + " at time " +
-                Utilities::to_string(time) + " (step " + std::to_string(step) +
-                ") is not positive, finite and large enough to advance time: "
-                "the run "
-                "has become unstable; lower the CFL number.");
             mpm->step(parse_stress_update_scheme(time_stepping.scheme),
-                      dt,
+                      choose_time_step,
                       time);
           }
         catch (const RunFailure &)

@@ -9,8 +9,8 @@
 #include <impm/stability_analysis.h>
 
 #include <algorithm>
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 
 namespace impm

@@ -72,7 +72,8 @@ namespace impm
                        const MaterialPoints<dim> &points,
                        const LinearElastic<dim>  &material,
                        const LinearAlgebra::distributed::Vector<double>
-                         *mesh_displacement = nullptr) const;
+                                 *mesh_displacement  = nullptr,
+                       const bool use_collected_sums = false) const;
 
     /// The critical time step of @p formula with the nodal masses chosen
     /// by @p fully_reconstructed (the stability analysis sweeps these).
@@ -84,7 +85,8 @@ namespace impm
                        const bool                    musl,
                        const bool                    fully_reconstructed,
                        const LinearAlgebra::distributed::Vector<double>
-                         *mesh_displacement = nullptr) const;
+                                 *mesh_displacement  = nullptr,
+                       const bool use_collected_sums = false) const;
 
     /// The step to take: fixed, or CFL x critical, capped by the maximum.
     double
@@ -92,7 +94,53 @@ namespace impm
               const MaterialPoints<dim> &points,
               const LinearElastic<dim>  &material,
               const LinearAlgebra::distributed::Vector<double>
-                *mesh_displacement = nullptr) const;
+                        *mesh_displacement  = nullptr,
+              const bool use_collected_sums = false) const;
+
+    /**
+     * The per-cell sums of the formulas can be collected by a pass over the
+     * points that the step makes anyway (ExplicitMPM's first P2G), instead
+     * of a pass of their own: begin_sums(), then add_point() for every
+     * locally owned point, then the functions above with
+     * @p use_collected_sums = true.
+     */
+    void
+    begin_sums(const Triangulation<dim>     &tria,
+               const LinearElastic<dim>     &material,
+               const CriticalTimeStepFormula formula) const;
+
+    /// One point of the cell with active index @p cell_index: mass, volume,
+    /// reference location and the first of its stress components.
+    void
+    add_point(const unsigned int cell_index,
+              const double       mass,
+              const double       volume,
+              const Point<dim>  &reference_location,
+              const double      *stress) const
+    {
+      if (!is_touched[cell_index])
+        {
+          is_touched[cell_index] = 1;
+          touched.push_back(cell_index);
+        }
+      auto        &m   = moments[cell_index];
+      const double rho = mass / volume;
+      for (unsigned int d = 0; d < dim; ++d)
+        {
+          // Eq. 73: M + sigma_dd (the diagonal comes first in the unrolled
+          // symmetric tensor); a point compressed beyond its modulus sets
+          // no limit.
+          const double c2 =
+            std::max(sums_wave_modulus +
+                       (sound_speed_modification ? stress[d] : 0.),
+                     0.) /
+            rho;
+          if (sums_full_moments)
+            m[d].add(mass, reference_location[d], c2);
+          else if (c2 > m[d].max_sound_speed_squared)
+            m[d].max_sound_speed_squared = c2;
+        }
+    }
 
     std::string             scheme  = "USL";
     CriticalTimeStepFormula formula = CriticalTimeStepFormula::original;
@@ -111,5 +159,19 @@ namespace impm
     /// across each face, -1 where there is none; rebuilt when the number
     /// of active cells changes.
     mutable std::vector<std::array<int, 2 * dim>> neighbors;
+    /// Per active cell index, found once per grid (rebuilt when the number
+    /// of active cells changes): the iterator, its extents, ownership.
+    mutable std::vector<typename Triangulation<dim>::active_cell_iterator>
+                                                 cells;
+    mutable std::vector<std::array<double, dim>> cell_extents;
+    mutable std::vector<char>                    owned;
+    /// The locally owned cells the present sums hold points of.
+    mutable std::vector<unsigned int> touched;
+    mutable std::vector<char>         is_touched;
+
+    void
+                   update_cell_table(const Triangulation<dim> &tria) const;
+    mutable double sums_wave_modulus = 0;
+    mutable bool   sums_full_moments = true;
   };
 } // namespace impm

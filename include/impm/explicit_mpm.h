@@ -5,8 +5,11 @@
 #include <deal.II/lac/la_parallel_vector.h>
 
 #include <impm/background_grid.h>
+#include <impm/critical_time_step.h>
 #include <impm/linear_elastic.h>
 #include <impm/material_points.h>
+
+#include <functional>
 
 namespace impm
 {
@@ -62,9 +65,11 @@ namespace impm
     void
     reinit_nodal_fields();
 
-    /// Mass, momentum and (with @p forces) internal and external force.
+    /// Mass, momentum and (with @p forces) internal and external force;
+    /// with @p collect_time_step_sums also the sums of time_step_sums.
     void
-    particle_to_grid(const bool forces = true);
+    particle_to_grid(const bool forces                 = true,
+                     const bool collect_time_step_sums = false);
 
     /// Throws RunFailure when a nodal velocity is not finite.
     void
@@ -85,15 +90,22 @@ namespace impm
     grid_velocity_from_momentum();
 
     /**
-     * One full step of the scheme from t^n to t^n + @p dt, ending with the
-     * sort into cells. Leapfrog with the half-step bookkeeping of seed 2
+     * One full step of the scheme from t^n, ending with the sort into
+     * cells; dt = @p choose_time_step(), called after the first P2G pass,
+     * is returned. Leapfrog with the half-step bookkeeping of seed 2
      * eq. 9-10: positions advance by dt = Delta t^{n+1/2}, velocities by
      * Delta t^n = (Delta t^{n-1/2} + Delta t^{n+1/2}) / 2, so a time step
      * that changes from step to step keeps second order and stability; the
      * first step uses dt for both.
      */
-    void
-    step(const StressUpdateScheme scheme, const double dt, const double time);
+    double
+    step(const StressUpdateScheme       scheme,
+         const std::function<double()> &choose_time_step,
+         const double                   time);
+
+    /// When set, the step's first P2G pass collects this formula's per-cell
+    /// sums, and @p choose_time_step of step() is called right after it.
+    const CriticalTimeStep<dim> *time_step_sums = nullptr;
 
     /// Delta t^{n-1/2}: the previous step's dt (0 before the first step).
     double previous_dt = 0;
@@ -118,9 +130,10 @@ namespace impm
     /// material points as quadrature points. The nodal velocity and
     /// displacement persist; the points' reference locations never change.
     void
-    step_moving_mesh(const double dt,
-                     const double dt_velocity,
-                     const double time);
+    step_moving_mesh(const std::function<void()> &choose,
+                     const double                &dt,
+                     const double                &dt_velocity,
+                     const double                 time);
 
     const BackgroundGrid<dim> &grid;
     MaterialPoints<dim>       &points;
