@@ -75,7 +75,8 @@ namespace
     std::vector<double> scale(columns.size(), 0.0);
     for (const auto &row : rows)
       for (unsigned int c = 0; c < row.size(); ++c)
-        scale[c] = std::max(scale[c], std::abs(row[c]));
+        if (std::isfinite(row[c])) // an inf must not zero the rest
+          scale[c] = std::max(scale[c], std::abs(row[c]));
 
     out << name << ":\n";
     bool first = true;
