@@ -155,13 +155,12 @@ namespace impm
     const bool                                        use_collected_sums) const
   {
     using namespace CriticalTimeStepFormulas;
-    using Props               = ParticleProperties<dim>;
-    const auto  &tria         = grid.get_triangulation();
-    const double wave_modulus = material.wave_modulus();
-    double       dt           = std::numeric_limits<double>::infinity();
-    const auto   h_over_c     = [](const double h, const double c2) {
+    using Props          = ParticleProperties<dim>;
+    const auto &tria     = grid.get_triangulation();
+    double      dt       = std::numeric_limits<double>::infinity();
+    const auto  h_over_c = [](const double h, const double c2) {
       return c2 > 0 ? h / std::sqrt(c2)
-                          : std::numeric_limits<double>::infinity();
+                     : std::numeric_limits<double>::infinity();
     };
 
     // The cell's extent in direction d; in a moving mesh the shortest of
