@@ -273,8 +273,11 @@ namespace impm
                                       CriticalTimeStepFormula::two_cell,
                                       musl,
                                       fully_reconstructed);
-        rows.push_back(
-          {xi, exact / original, 1., one_cell / original, two_cell / original});
+        rows.push_back({{xi,
+                         exact / original,
+                         1.,
+                         one_cell / original,
+                         two_cell / original}});
       }
 
     // The folder only now, so that bad input leaves nothing behind.
