@@ -320,10 +320,9 @@ namespace impm
           u_cell = cell_values<dim, n_vertices>(displacement,
                                                 dof_indices,
                                                 grid.local_dof);
-        std::array<std::array<double, dim>, n_vertices> v_grid;
-        for (unsigned int v = 0; v < n_vertices; ++v)
-          for (unsigned int c = 0; c < dim; ++c)
-            v_grid[v][c] = grid_velocity(dof_indices[grid.local_dof[v][c]]);
+        const auto v_grid = cell_values<dim, n_vertices>(grid_velocity,
+                                                         dof_indices,
+                                                         grid.local_dof);
 
         for (auto &particle : points.handler.particles_in_cell(cell))
           {
