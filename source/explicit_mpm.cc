@@ -164,8 +164,11 @@ namespace impm
                                         V_p,
                                         reference,
                                         &props[Props::stress]);
-            const SymmetricTensor<2, dim> sigma =
-              read_symmetric_tensor<dim>(&props[Props::stress]);
+            SymmetricTensor<2, dim> sigma;
+            if (internal_force != InternalForce::none)
+              sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
+            if (internal_force == InternalForce::deviatoric)
+              sigma = deviator(sigma);
             for (unsigned int v = 0; v < n_vertices; ++v)
               {
                 const double mN = m_p * shape.value[v];
@@ -176,8 +179,9 @@ namespace impm
                     if (!forces)
                       continue;
                     double div = 0; // (sigma . grad N)_c
-                    for (unsigned int d = 0; d < dim; ++d)
-                      div += sigma[c][d] * shape.gradient[v][d];
+                    if (internal_force != InternalForce::none)
+                      for (unsigned int d = 0; d < dim; ++d)
+                        div += sigma[c][d] * shape.gradient[v][d];
                     f[v][c] += mN * gravity[c] - V_p * div; // eq. 8 and eq. 7
                   }
               }
@@ -343,15 +347,30 @@ namespace impm
             // Rate form of the stress (eq. 27-28) and the volumetric strain.
             const SymmetricTensor<2, dim> strain_increment =
               dt * symmetrize(velocity_gradient);
-            write_symmetric_tensor(
-              read_symmetric_tensor<dim>(&props[Props::stress]) +
-                material.stress_increment(strain_increment),
-              &props[Props::stress]);
+            if (fluid == nullptr)
+              write_symmetric_tensor(
+                read_symmetric_tensor<dim>(&props[Props::stress]) +
+                  material.stress_increment(strain_increment),
+                &props[Props::stress]);
             write_symmetric_tensor(read_symmetric_tensor<dim>(
                                      &props[Props::strain]) +
                                      strain_increment,
                                    &props[Props::strain]);
             props[Props::volume] *= 1. + trace(strain_increment);
+            if (fluid != nullptr)
+              {
+                // WCMPM: the pressure of the equation of state at the
+                // particle density (seed 1 eq. 19-20), the viscous stress
+                // from the strain rate (eq. 24).
+                SymmetricTensor<2, dim> sigma;
+                if (fluid->viscosity > 0)
+                  sigma = fluid->deviatoric_stress(strain_increment / dt);
+                const double p =
+                  fluid->pressure(props[Props::mass] / props[Props::volume]);
+                for (unsigned int d = 0; d < dim; ++d)
+                  sigma[d][d] -= p;
+                write_symmetric_tensor(sigma, &props[Props::stress]);
+              }
             if (!(props[Props::volume] > 0) ||
                 !std::isfinite(props[Props::volume]))
               if (n_inverted++ == 0)

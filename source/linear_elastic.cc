@@ -11,8 +11,8 @@ namespace impm
     prm.enter_subsection("Material");
     prm.declare_entry("Model",
                       "linear elastic",
-                      Patterns::Selection("linear elastic"),
-                      "Constitutive model of the material points.");
+                      Patterns::Selection("linear elastic|Newtonian fluid"),
+                      "Constitutive model of the material points: linear elastic (Method = explicit) or Newtonian fluid (Method = iMPM or WCMPM).");
     prm.declare_entry("Density",
                       "1000",
                       Patterns::Double(0),

@@ -221,7 +221,9 @@ namespace impm
   void
   OutputWriter<dim>::write_grid(const std::string         &base,
                                 const BackgroundGrid<dim> &grid,
-                                const ExplicitMPM<dim>    &mpm) const
+                                const ExplicitMPM<dim>    &mpm,
+                                const LevelSet<dim>       *level_set,
+                                const std::vector<double> *pressure) const
   {
     DataOut<dim> data_out;
     data_out.attach_dof_handler(grid.dof_handler);
@@ -248,6 +250,30 @@ namespace impm
                              "refinement_level",
                              DataOut<dim>::type_cell_data);
     data_out.add_data_vector(rank, "rank", DataOut<dim>::type_cell_data);
+    Vector<double> p, phi, type;
+    if (level_set != nullptr && pressure != nullptr)
+      {
+        p.reinit(tria.n_active_cells());
+        phi.reinit(tria.n_active_cells());
+        type.reinit(tria.n_active_cells());
+        for (const auto &cell : tria.active_cell_iterators())
+          if (cell->is_locally_owned())
+            {
+              const unsigned int c = cell->active_cell_index();
+              p[c]    = c < pressure->size() ? (*pressure)[c] : 0.;
+              phi[c]  = c < level_set->phi.size() ? level_set->phi[c] : 0.;
+              type[c] = c < level_set->type.size() ?
+                          static_cast<double>(level_set->type[c]) :
+                          0.;
+            }
+        data_out.add_data_vector(p, "pressure", DataOut<dim>::type_cell_data);
+        data_out.add_data_vector(phi,
+                                 "level_set",
+                                 DataOut<dim>::type_cell_data);
+        data_out.add_data_vector(type,
+                                 "cell_type",
+                                 DataOut<dim>::type_cell_data);
+      }
     data_out.build_patches(grid.mapping);
     write_pieces_and_record(directory, base, communicator, data_out);
   }
@@ -257,11 +283,13 @@ namespace impm
   OutputWriter<dim>::write(const double               time,
                            const BackgroundGrid<dim> &grid,
                            const MaterialPoints<dim> &points,
-                           const ExplicitMPM<dim>    &mpm)
+                           const ExplicitMPM<dim>    &mpm,
+                           const LevelSet<dim>       *level_set,
+                           const std::vector<double> *pressure)
   {
     const std::string number = Utilities::int_to_string(counter++, 5);
     write_particles("particles_" + number, points);
-    write_grid("grid_" + number, grid, mpm);
+    write_grid("grid_" + number, grid, mpm, level_set, pressure);
     particle_records.emplace_back(time, "particles_" + number + ".pvtu");
     grid_records.emplace_back(time, "grid_" + number + ".pvtu");
     collective_write(communicator, [&]() {

@@ -3,6 +3,7 @@
 
 #include <impm/exceptions.h>
 #include <impm/particle_properties.h>
+#include <impm/fluid_postprocessors.h>
 #include <impm/postprocessors.h>
 
 #include <limits>
@@ -215,7 +216,9 @@ namespace impm
     prm.declare_entry(
       "List of postprocessors",
       "",
-      Patterns::MultipleSelection("energy|point displacement|error norm"),
+      Patterns::MultipleSelection(
+        "energy|point displacement|error norm|front position|pressure "
+        "probes|surface height|pressure error|fluid statistics|solver"),
       "Comma list of postprocessors that add columns to statistics.csv.");
     prm.enter_subsection("Point displacement");
     prm.declare_entry(
@@ -230,6 +233,7 @@ namespace impm
     Functions::ParsedFunction<dim>::declare_parameters(prm, dim);
     prm.leave_subsection();
     prm.leave_subsection();
+    declare_fluid_postprocessor_parameters<dim>(prm);
     prm.leave_subsection();
   }
 
@@ -270,6 +274,8 @@ namespace impm
             std::make_unique<ErrorNormPostprocessor<dim>>(prm));
           prm.leave_subsection();
         }
+      else
+        postprocessors.push_back(create_fluid_postprocessor<dim>(name, prm));
     prm.leave_subsection();
   }
 

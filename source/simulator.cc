@@ -51,8 +51,12 @@ namespace impm
     prm.declare_entry(
       "Method",
       "explicit",
-      Patterns::Selection("explicit"),
-      "explicit: the explicit MPM for solids (seed 2 section 2).");
+      Patterns::Selection("explicit|iMPM|WCMPM"),
+      "explicit: the explicit MPM for solids (seed 2 section 2), Material/"
+      "Model = linear elastic. iMPM: the incompressible MPM for free-surface "
+      "flow (seed 1 sections 3-6). WCMPM: the weakly compressible MPM (seed 1 "
+      "section 2) with the Equation of state. iMPM and WCMPM need Material/"
+      "Model = Newtonian fluid and Dimension 2 or 3.");
     prm.declare_entry(
       "Mode",
       "simulate",
@@ -83,6 +87,8 @@ namespace impm
 
     BackgroundGrid<dim>::declare_parameters(prm);
     LinearElastic<dim>::declare_parameters(prm);
+    NewtonianFluid<dim>::declare_parameters(prm);
+    IncompressibleMPM<dim>::declare_parameters(prm);
     MaterialPoints<dim>::declare_parameters(prm);
     CriticalTimeStep<dim>::declare_parameters(prm);
     Postprocessors<dim>::declare_parameters(prm);
@@ -107,6 +113,27 @@ namespace impm
     prm.leave_subsection();
     gravity = g;
 
+    const std::string method_name = prm.get("Method");
+    method = method_name == "iMPM" ?
+               Method::iMPM :
+               (method_name == "WCMPM" ? Method::WCMPM : Method::explicit_mpm);
+    prm.enter_subsection("Material");
+    const std::string model = prm.get("Model");
+    prm.leave_subsection();
+    const bool fluid_method = method != Method::explicit_mpm;
+    if (fluid_method != (model == "Newtonian fluid"))
+      throw InputError("Material/Model = " + model +
+                       " does not go with Method = " + method_name +
+                       ": Method = explicit takes Model = linear elastic, "
+                       "Method = iMPM and WCMPM take Model = Newtonian "
+                       "fluid.");
+    if (fluid_method && dim == 1)
+      throw InputError("Method = " + method_name +
+                       " needs Dimension = 2 or 3, not 1.");
+    if (fluid_method && stability_analysis_mode)
+      throw InputError("Mode = stability analysis needs Method = explicit, "
+                       "not " + method_name + ".");
+
     grid.parse_parameters(prm);
     material.parse_parameters(prm);
     points.parse_parameters(prm, input_directory);
@@ -114,6 +141,78 @@ namespace impm
     postprocessors.parse_parameters(prm);
     if (stability_analysis_mode)
       stability_analysis.parse_parameters(prm);
+    if (fluid_method)
+      {
+        fluid.parse_parameters(prm);
+        // The acoustic stand-in: wave modulus rho_0 c^2, sound speed c.
+        acoustic.density        = fluid.density;
+        acoustic.lambda         = fluid.density * fluid.sound_speed *
+                                  fluid.sound_speed;
+        acoustic.mu             = 0;
+        acoustic.youngs_modulus = acoustic.lambda;
+        material.density        = fluid.density;
+      }
+    mpm = std::make_unique<ExplicitMPM<dim>>(
+      grid, points, method == Method::WCMPM ? acoustic : material, gravity);
+    if (method == Method::WCMPM)
+      mpm->fluid = &fluid;
+    if (method == Method::iMPM)
+      {
+        impm = std::make_unique<IncompressibleMPM<dim>>(
+          grid, points, *mpm, fluid, gravity, cells, level_set);
+        impm->parse_parameters(prm);
+      }
+  }
+
+  template <int dim>
+  void
+  Simulator<dim>::update_cell_fields()
+  {
+    if (method == Method::explicit_mpm)
+      return;
+    cells.update(grid.get_triangulation());
+    level_set.compute(cells, points);
+    if (impm && impm->pressure_problem.pressure.size() != cells.n_cells())
+      impm->pressure_problem.pressure.assign(cells.n_cells(), 0.);
+    if (method != Method::WCMPM)
+      return;
+    // The mean particle pressure per cell.
+    using Props = ParticleProperties<dim>;
+    cell_pressure.assign(cells.n_cells(), 0.);
+    for (const unsigned int c : cells.owned_cells)
+      {
+        const auto &cell = cells.cells[c];
+        const auto  n    = points.handler.n_particles_in_cell(cell);
+        if (n == 0)
+          continue;
+        double sum = 0;
+        for (const auto &particle : points.handler.particles_in_cell(cell))
+          sum -= trace(read_symmetric_tensor<dim>(
+                   &particle.get_properties()[Props::stress])) /
+                 dim;
+        cell_pressure[c] = sum / n;
+      }
+    cells.exchange_to_ghosts(cell_pressure);
+  }
+
+  template <int dim>
+  SimulationState<dim>
+  Simulator<dim>::state() const
+  {
+    SimulationState<dim> s{grid, points, time};
+    s.dt         = dt;
+    s.nodal_mass = &mpm->mass;
+    if (method != Method::explicit_mpm)
+      {
+        s.cells     = &cells;
+        s.level_set = &level_set;
+        s.pressure  = method == Method::iMPM ?
+                        &impm->pressure_problem.pressure :
+                        &cell_pressure;
+      }
+    if (impm)
+      s.pressure_iterations = impm->pressure_problem.last_iterations;
+    return s;
   }
 
   template <int dim>
@@ -123,11 +222,11 @@ namespace impm
     grid.create_triangulation();
     grid.setup_dofs();
     points.seed(grid, material.density);
-    mpm = std::make_unique<ExplicitMPM<dim>>(grid, points, material, gravity);
-    if (time_stepping.fixed_time_step == 0)
+    if (time_stepping.fixed_time_step == 0 && method != Method::iMPM)
       mpm->time_step_sums = &time_stepping;
     mpm->reinit_nodal_fields();
-    postprocessors.initialize({grid, points, time});
+    update_cell_fields();
+    postprocessors.initialize(state());
 
     // The output directory, created by rank 0; a failure stops every rank.
     std::string error;
@@ -168,6 +267,7 @@ namespace impm
   {
     // Nodal fields for the grid output: the P2G of the present state.
     mpm->particle_to_grid();
+    update_cell_fields();
     std::vector<double> row = {
       time,
       static_cast<double>(step),
@@ -176,13 +276,14 @@ namespace impm
       static_cast<double>(grid.get_triangulation().n_global_active_cells()),
       wall_clock() - start_wall_time,
       static_cast<double>(points.n_removed())};
-    for (const double v : postprocessors.values({grid, points, time}))
+    for (const double v : postprocessors.values(state()))
       row.push_back(v);
     statistics->add_row(row);
     if (writer)
       {
         mpm->update_grid(0., time);
-        writer->write(time, grid, points, *mpm);
+        const auto s = state();
+        writer->write(time, grid, points, *mpm, s.level_set, s.pressure);
       }
   }
 
@@ -209,8 +310,13 @@ namespace impm
 
     const auto n_particles = points.handler.n_global_particles();
     if (root)
-      progress_stream << "impm: " << dim << "D explicit MPM ("
-                      << time_stepping.scheme << "), " << n_particles
+      progress_stream << "impm: " << dim << "D "
+                      << (method == Method::iMPM ?
+                            std::string("iMPM") :
+                            (method == Method::WCMPM ?
+                               "WCMPM (" + time_stepping.scheme + ")" :
+                               "explicit MPM (" + time_stepping.scheme + ")"))
+                      << ", " << n_particles
                       << " material points, "
                       << grid.get_triangulation().n_global_active_cells()
                       << " cells, "
@@ -231,14 +337,33 @@ namespace impm
         // that collected the formula's per-cell sums.
         const auto choose_time_step = [&]() {
           const double formula_start = wall_clock();
-          const double step_size =
-            time_stepping.time_step(grid,
-                                    points,
-                                    material,
-                                    mpm->moving_mesh_started
-                                      ? &mpm->displacement
-                                      : nullptr,
-                                    /*use_collected_sums=*/true);
+          double       step_size     = 0;
+          if (method == Method::iMPM)
+            {
+              TimeStepLimit limit = TimeStepLimit::fixed;
+              step_size           = time_stepping.fixed_time_step > 0 ?
+                                      time_stepping.fixed_time_step :
+                                      impm->stable_time_step(
+                                        time_stepping.cfl_number,
+                                        time_stepping.maximum_time_step,
+                                        limit);
+              ++limit_counts[static_cast<unsigned int>(limit)];
+            }
+          else
+            {
+              step_size = time_stepping.time_step(
+                grid,
+                points,
+                method == Method::WCMPM ? acoustic : material,
+                mpm->moving_mesh_started ? &mpm->displacement : nullptr,
+                /*use_collected_sums=*/true);
+              if (method == Method::WCMPM && time_stepping.fixed_time_step == 0)
+                step_size =
+                  std::min(step_size,
+                           time_stepping.cfl_number *
+                             fluid.viscous_time_step(grid.cell_size /
+                                                     (1u << grid.static_refinement_levels)));
+            }
           time_step_wall_time += wall_clock() - formula_start;
           dt = std::min(step_size, end_time - time);
           if (dt == step_size)
@@ -256,9 +381,12 @@ namespace impm
         };
         try
           {
-            mpm->step(parse_stress_update_scheme(time_stepping.scheme),
-                      choose_time_step,
-                      time);
+            if (impm)
+              impm->step(choose_time_step, time);
+            else
+              mpm->step(parse_stress_update_scheme(time_stepping.scheme),
+                        choose_time_step,
+                        time);
           }
         catch (const RunFailure &)
           {
@@ -300,7 +428,10 @@ namespace impm
             std::ostringstream line;
             line << "step " << step << "  t = " << std::setprecision(4) << time
                  << " / " << end_time << " s  dt = " << std::setprecision(3)
-                 << dt << "  solver it. -  particles "
+                 << dt << "  solver it. "
+                 << (impm ? std::to_string(impm->pressure_problem.last_iterations) :
+                            std::string("-"))
+                 << "  particles "
                  << points.handler.n_global_particles() << "  cells "
                  << grid.get_triangulation().n_global_active_cells()
                  << "  wall " << format_seconds(elapsed) << "  left "
@@ -315,6 +446,46 @@ namespace impm
           }
       }
     stepping_wall_time = wall_clock() - loop_start;
+    std::ostringstream pressure_summary;
+    if (impm)
+      {
+        const auto  &pp        = impm->pressure_problem;
+        const double assembly  = Utilities::MPI::max(pp.assembly_time, communicator);
+        const double setup     = Utilities::MPI::max(pp.setup_time, communicator);
+        const double cg        = Utilities::MPI::max(pp.cg_time, communicator);
+        const double level_set_wall =
+          Utilities::MPI::max(impm->level_set_time, communicator);
+        const double per_cell =
+          1e6 / std::max<double>(pp.total_fluid_cells, 1);
+        pressure_summary
+          << "impm: pressure solve: " << pp.n_solves << " solves of "
+          << std::setprecision(3)
+          << pp.total_fluid_cells / std::max(pp.n_solves, 1u)
+          << " fluid cells on average, "
+          << static_cast<double>(pp.total_iterations) /
+               std::max(pp.n_solves, 1u)
+          << " CG iterations on average, "
+          << (assembly + setup + cg) * per_cell
+          << " us per fluid cell (assembly " << assembly * per_cell
+          << ", preconditioner " << setup * per_cell << ", CG "
+          << cg * per_cell << "), preconditioner set up " << pp.n_setups
+          << " times; level set " << level_set_wall * per_cell
+          << " us per fluid cell; " << std::setprecision(2)
+          << 100 * (assembly + setup + cg) / std::max(stepping_wall_time, 1e-300)
+          << "% of the run in the pressure solve. Time step limited by";
+        const unsigned long long n_steps = std::max<unsigned long long>(step, 1);
+        bool first = true;
+        for (unsigned int l = 0; l < limit_counts.size(); ++l)
+          if (limit_counts[l] > 0)
+            {
+              pressure_summary << (first ? " " : ", ")
+                               << time_step_limit_name(static_cast<TimeStepLimit>(l))
+                               << " in " << std::setprecision(3)
+                               << 100. * limit_counts[l] / n_steps << "%";
+              first = false;
+            }
+        pressure_summary << " of the steps.";
+      }
     if (root)
       {
         if (live)
@@ -329,7 +500,7 @@ namespace impm
         if (largest_dt > 0)
           progress_stream << ", dt from " << std::setprecision(3) << smallest_dt
                           << " to " << largest_dt << " s";
-        if (time_stepping.fixed_time_step == 0)
+        if (time_stepping.fixed_time_step == 0 && !impm)
           progress_stream << ", " << std::setprecision(2)
                           << 100 * time_step_wall_time /
                                std::max(stepping_wall_time, 1e-300)
@@ -338,6 +509,8 @@ namespace impm
           progress_stream << ", " << points.n_removed()
                           << " material points left through open boundaries";
         progress_stream << std::endl;
+        if (impm)
+          progress_stream << pressure_summary.str() << std::endl;
       }
   }
 

@@ -8,6 +8,7 @@
 #include <impm/critical_time_step.h>
 #include <impm/linear_elastic.h>
 #include <impm/material_points.h>
+#include <impm/newtonian_fluid.h>
 
 #include <functional>
 
@@ -106,6 +107,23 @@ namespace impm
     /// When set, the step's first P2G pass collects this formula's per-cell
     /// sums, and @p choose_time_step of step() is called right after it.
     const CriticalTimeStep<dim> *time_step_sums = nullptr;
+
+    /// What of the particle stress enters the internal force (eq. 7 of
+    /// seed 2, eq. 14 and 27 of seed 1): all of it, its deviator only
+    /// (iMPM, where the pressure comes from the Poisson problem), or
+    /// nothing (an inviscid iMPM fluid: no stress pass at all).
+    enum class InternalForce
+    {
+      full,
+      deviatoric,
+      none
+    };
+    InternalForce internal_force = InternalForce::full;
+
+    /// WCMPM: when set, update_stress gives sigma = -p(rho) I + 2 mu dev(D)
+    /// from this fluid's equation of state instead of the elastic rate
+    /// form.
+    const NewtonianFluid<dim> *fluid = nullptr;
 
     /// Delta t^{n-1/2}: the previous step's dt (0 before the first step).
     double previous_dt = 0;

@@ -2,6 +2,7 @@
 
 #include <impm/background_grid.h>
 #include <impm/explicit_mpm.h>
+#include <impm/level_set.h>
 #include <impm/material_points.h>
 
 #include <functional>
@@ -64,11 +65,15 @@ namespace impm
   public:
     OutputWriter(const std::string &directory, MPI_Comm comm);
 
+    /// Fluids also pass the level set and the cell pressure, written as
+    /// the grid's cell fields pressure, level_set and cell_type.
     void
     write(const double               time,
           const BackgroundGrid<dim> &grid,
           const MaterialPoints<dim> &points,
-          const ExplicitMPM<dim>    &mpm);
+          const ExplicitMPM<dim>    &mpm,
+          const LevelSet<dim>       *level_set = nullptr,
+          const std::vector<double> *pressure  = nullptr);
 
   private:
     void
@@ -77,7 +82,9 @@ namespace impm
     void
     write_grid(const std::string         &base,
                const BackgroundGrid<dim> &grid,
-               const ExplicitMPM<dim>    &mpm) const;
+               const ExplicitMPM<dim>    &mpm,
+               const LevelSet<dim>       *level_set,
+               const std::vector<double> *pressure) const;
 
     std::string                                 directory;
     MPI_Comm                                    communicator;

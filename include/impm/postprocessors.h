@@ -4,7 +4,11 @@
 #include <deal.II/base/parsed_function.h>
 #include <deal.II/base/point.h>
 
+#include <deal.II/lac/la_parallel_vector.h>
+
 #include <impm/background_grid.h>
+#include <impm/cell_table.h>
+#include <impm/level_set.h>
 #include <impm/material_points.h>
 
 #include <memory>
@@ -22,6 +26,16 @@ namespace impm
     const BackgroundGrid<dim> &grid;
     const MaterialPoints<dim> &points;
     double                     time;
+    /// Fluids only (nullptr otherwise): the cell table, the level set of
+    /// the present particles and the cell pressure (owned and ghost cells).
+    const CellTable<dim>      *cells     = nullptr;
+    const LevelSet<dim>       *level_set = nullptr;
+    const std::vector<double> *pressure  = nullptr;
+    /// CG iterations of the last pressure solve and the last time step.
+    double pressure_iterations = 0;
+    double dt                  = 0;
+    /// The nodal masses of the last P2G (ghosted), or nullptr.
+    const LinearAlgebra::distributed::Vector<double> *nodal_mass = nullptr;
   };
 
   /**

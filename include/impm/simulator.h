@@ -4,8 +4,12 @@
 #include <deal.II/base/tensor.h>
 
 #include <impm/background_grid.h>
+#include <impm/cell_table.h>
 #include <impm/critical_time_step.h>
 #include <impm/explicit_mpm.h>
+#include <impm/incompressible_mpm.h>
+#include <impm/level_set.h>
+#include <impm/newtonian_fluid.h>
 #include <impm/linear_elastic.h>
 #include <impm/material_points.h>
 #include <impm/output_writer.h>
@@ -53,8 +57,21 @@ namespace impm
     void
     write_output();
 
+    /// The solution method (INTERFACE.md `Method`).
+    enum class Method
+    {
+      explicit_mpm, ///< explicit MPM for solids
+      iMPM,         ///< incompressible MPM (seed 1 sections 3-6)
+      WCMPM         ///< weakly compressible MPM (seed 1 section 2)
+    };
+    Method method = Method::explicit_mpm;
+
     BackgroundGrid<dim>               grid;
     LinearElastic<dim>                material;
+    NewtonianFluid<dim>               fluid;
+    /// WCMPM: the linear elastic stand-in with the wave modulus rho c^2 of
+    /// the equation of state, for the explicit critical time step.
+    LinearElastic<dim>                acoustic;
     MaterialPoints<dim>               points;
     CriticalTimeStep<dim>             time_stepping;
     Postprocessors<dim>               postprocessors;
@@ -62,6 +79,14 @@ namespace impm
     bool                              stability_analysis_mode = false;
     Tensor<1, dim>                    gravity;
     std::unique_ptr<ExplicitMPM<dim>> mpm;
+    /// Fluids: the cell-centred fields (level set, cell types, pressure).
+    CellTable<dim>                          cells;
+    LevelSet<dim>                           level_set;
+    std::unique_ptr<IncompressibleMPM<dim>> impm;
+    /// WCMPM: the mean particle pressure per cell, for output.
+    std::vector<double>                     cell_pressure;
+    /// Steps limited by each TimeStepLimit (iMPM).
+    std::array<unsigned long long, 4>       limit_counts{};
     std::unique_ptr<StatisticsFile>   statistics;
 
     double             end_time = 1;
@@ -80,6 +105,12 @@ namespace impm
     double time_step_wall_time = 0;
 
   private:
+    /// The free surface and cell pressure of the present state (fluids).
+    void
+    update_cell_fields();
+    SimulationState<dim>
+    state() const;
+
     MPI_Comm                           communicator;
     std::ostream                      &progress_stream;
     std::unique_ptr<OutputWriter<dim>> writer;

@@ -1,0 +1,121 @@
+#pragma once
+
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/point.h>
+
+#include <deal.II/grid/tria.h>
+
+#include <boost/signals2/connection.hpp>
+
+#include <array>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /**
+   * The geometry and connectivity of the active cells (locally owned and
+   * ghost) that the cell-centred fields of iMPM need: centres, extents, the
+   * face neighbours with the face area and the centre-to-centre distance
+   * (several finer neighbours behind a hanging face), and the cells that
+   * share a vertex. Indexed by active_cell_index; rebuilt on first use after
+   * any change of the triangulation (refinement, repartitioning).
+   *
+   * Cell-centred fields themselves are plain std::vectors indexed the same
+   * way; exchange_to_ghosts() copies the owners' values onto the ghosts.
+   */
+  template <int dim>
+  class CellTable
+  {
+  public:
+    /// One face of a cell towards one neighbour (or the boundary).
+    struct Face
+    {
+      int neighbor; ///< active cell index, or -1 at the boundary
+      unsigned char direction;   ///< the coordinate the face is normal to
+      unsigned char upper;       ///< 1 if the face is the cell's upper one
+      unsigned char boundary_id; ///< at the boundary: 0..2 dim-1
+      /// The neighbour is on the same level (0), coarser (1), finer (2);
+      /// 3 at the boundary.
+      unsigned char relation;
+      double        area;        ///< the (sub)face area
+      double        distance;    ///< centre-to-centre (boundary: extent)
+    };
+
+    CellTable() = default;
+    ~CellTable();
+    CellTable(const CellTable &) = delete;
+    CellTable &
+    operator=(const CellTable &) = delete;
+
+    /// Rebuilds the table if @p tria changed since the last call.
+    void
+    update(const Triangulation<dim> &tria);
+
+    /// Incremented at every rebuild (for caches built on the table).
+    unsigned int generation = 0;
+
+    unsigned int
+    n_cells() const
+    {
+      return cells.size();
+    }
+
+    /// The faces of cell @p c: faces[face_start[c] .. face_start[c+1]).
+    const Face *
+    faces_begin(const unsigned int c) const
+    {
+      return faces.data() + face_start[c];
+    }
+    const Face *
+    faces_end(const unsigned int c) const
+    {
+      return faces.data() + face_start[c + 1];
+    }
+
+    /// The cells sharing a vertex with @p c, @p c included.
+    const unsigned int *
+    vertex_neighbors_begin(const unsigned int c) const
+    {
+      return vertex_neighbors.data() + vertex_neighbor_start[c];
+    }
+    const unsigned int *
+    vertex_neighbors_end(const unsigned int c) const
+    {
+      return vertex_neighbors.data() + vertex_neighbor_start[c + 1];
+    }
+
+    /// The index of the cell (among @p c and its vertex neighbours) whose
+    /// closed box holds @p p, or -1.
+    int
+    find_near(const unsigned int c, const Point<dim> &p) const;
+
+    /// Copies the owners' values of @p data onto the ghost cells.
+    template <typename T>
+    void
+    exchange_to_ghosts(std::vector<T> &data) const;
+
+    std::vector<typename Triangulation<dim>::active_cell_iterator> cells;
+    std::vector<Point<dim>>                                       centres;
+    std::vector<Point<dim>>                                       lower;
+    std::vector<std::array<double, dim>>                          extents;
+    /// 1 for locally owned cells, 0 for ghost and artificial ones.
+    std::vector<unsigned char> owned;
+    /// 1 for locally owned and ghost cells.
+    std::vector<unsigned char> relevant;
+    /// The triangulation's communicator (MPI_COMM_SELF for a serial one).
+    MPI_Comm communicator = MPI_COMM_SELF;
+    /// The locally owned cells, in the triangulation's order.
+    std::vector<unsigned int> owned_cells;
+
+  private:
+    const Triangulation<dim>        *triangulation = nullptr;
+    bool                             changed       = true;
+    boost::signals2::connection      connection;
+    std::vector<unsigned int>        face_start;
+    std::vector<Face>                faces;
+    std::vector<unsigned int>        vertex_neighbor_start;
+    std::vector<unsigned int>        vertex_neighbors;
+  };
+} // namespace impm

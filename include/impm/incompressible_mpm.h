@@ -1,0 +1,146 @@
+#pragma once
+
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/tensor.h>
+
+#include <impm/cell_table.h>
+#include <impm/explicit_mpm.h>
+#include <impm/hourglass_damping.h>
+#include <impm/level_set.h>
+#include <impm/newtonian_fluid.h>
+#include <impm/pressure_poisson_problem.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /// Which limit set the iMPM time step.
+  enum class TimeStepLimit
+  {
+    advection, ///< a point moves CFL cells at most
+    viscosity, ///< the explicit viscous limit
+    maximum,   ///< Time stepping/Maximum time step
+    fixed      ///< Time stepping/Fixed time step
+  };
+
+  std::string
+  time_step_limit_name(TimeStepLimit limit);
+
+  /**
+   * One step of the incompressible MPM, in the order of seed 1 section 6:
+   *
+   * 1. P2G of mass and momentum (ExplicitMPM::particle_to_grid);
+   * 2. v* = v + dt / m (f_ext + f_int,s) (eq. 26-27) with the velocity
+   *    conditions; the deviatoric internal force only when the viscosity is
+   *    not 0;
+   * 3. the level set and the cell types (LevelSet);
+   * 4. the pressure Poisson problem with the right-hand side
+   *    (rho / dt) div v* at the cell centres from the nodal v* (eq. 28-29);
+   * 5. v = v* - dt / rho grad p at the nodes (eq. 25), grad p from the
+   *    face-centred differences with the fluid weights beta / w and the ghost
+   *    pressures of the free surface (eq. 44-51); velocity conditions;
+   * 6. hourglass damping (eq. 53);
+   * 7. constant extrapolation of the velocity to the nodes without mass next
+   *    to the material (section 4.4), the PIC/FLIP blend of the particle
+   *    velocity (eq. 54-55) and the positions by RK3-TVD in the grid velocity
+   *    (section 6, step 8); the deviatoric stress s = 2 mu dev(D) from the
+   *    new grid velocity (eq. 24);
+   * 8. the sort into cells.
+   *
+   * The particles store sigma = s - p I (p of their cell) for output; only s
+   * enters the internal force.
+   */
+  template <int dim>
+  class IncompressibleMPM
+  {
+  public:
+    using Vector = LinearAlgebra::distributed::Vector<double>;
+
+    static void
+    declare_parameters(ParameterHandler &prm);
+    void
+    parse_parameters(ParameterHandler &prm);
+
+    /// The cell table and level set belong to the caller, which also uses
+    /// them for output.
+    IncompressibleMPM(const BackgroundGrid<dim> &grid,
+                      MaterialPoints<dim>       &points,
+                      ExplicitMPM<dim>          &mpm,
+                      const NewtonianFluid<dim> &fluid,
+                      const Tensor<1, dim>      &gravity,
+                      CellTable<dim>            &table,
+                      LevelSet<dim>             &level_set);
+
+    /// One step from @p time; dt = choose_time_step() after the P2G.
+    double
+    step(const std::function<double()> &choose_time_step, const double time);
+
+    /**
+     * The largest step with CFL number @p cfl: the smaller of the advective
+     * limit (a point at speed v accelerating with |g| moves at most cfl
+     * cells: v dt + |g| dt^2 / 2 = cfl h, per cell with material) and cfl
+     * times the viscous limit; capped at @p maximum. @p limit says which.
+     */
+    double
+    stable_time_step(const double   cfl,
+                     const double   maximum,
+                     TimeStepLimit &limit) const;
+
+    /// The nodal pressure gradient of eq. 44-51 from `pressure_problem`'s
+    /// pressure and the level set into @p gradient (ghosted, one entry per
+    /// velocity dof; 0 where no face contributes).
+    void
+    nodal_pressure_gradient(Vector &gradient);
+
+    /// The divergence of the nodal field @p v at the centres of the fluid
+    /// cells (eq. 29), 0 elsewhere.
+    void
+    divergence_at_centres(const Vector &v, std::vector<double> &divergence);
+
+    /// Brings the cell table, the dof cache and the level set up to date.
+    void
+    update_free_surface();
+
+    CellTable<dim>             &table;
+    LevelSet<dim>              &level_set;
+    PressurePoissonProblem<dim> pressure_problem;
+    HourglassDamping<dim>       hourglass;
+    double                      pic_fraction = 0.03;
+
+    /// Wall seconds per part of the step (this rank).
+    double level_set_time = 0, pressure_time = 0, transfer_time = 0;
+
+  private:
+    /// Constant extrapolation of velocity_new from the fluid nodes into the
+    /// air nodes next to them, then into the nodes without mass next to
+    /// nodes with mass (one layer each).
+    void
+    extrapolate_velocity();
+    /// PIC/FLIP, RK3-TVD and the stress update.
+    void
+    grid_to_particles(const double dt);
+    /// The grid velocity at @p x, found in cell @p c or a vertex neighbour.
+    Tensor<1, dim>
+    velocity_at(const unsigned int c, const Point<dim> &x) const;
+    void
+    update_dof_cache();
+
+    const BackgroundGrid<dim> &grid;
+    MaterialPoints<dim>       &points;
+    ExplicitMPM<dim>          &mpm;
+    const NewtonianFluid<dim> &fluid;
+    const Tensor<1, dim>       gravity;
+
+    /// Per cell of the table, its velocity dofs [vertex][component].
+    std::vector<std::array<std::array<types::global_dof_index, dim>,
+                           (1u << dim)>>
+                        cell_dofs;
+    unsigned int        dof_cache_generation = 0;
+    std::vector<double> divergence, laplacian;
+    Vector              gradient, weight, fluid_node;
+  };
+} // namespace impm

@@ -1,0 +1,59 @@
+#pragma once
+
+#include <impm/cell_table.h>
+#include <impm/material_points.h>
+
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /// What a cell of the cell-centred field is (seed 1 section 4.1, 4.3).
+  enum class CellType : unsigned char
+  {
+    air   = 0,
+    fluid = 1
+  };
+
+  /**
+   * The free surface from the particles (seed 1 section 4.1): a signed
+   * distance phi at the cell centres, negative in the fluid.
+   *
+   * Eq. 33-34 take phi_C = min_p (|x_C - x_p| - r) with a sphere radius r
+   * large enough to cover a cell, which leaves the surface r minus half a
+   * particle spacing outside the fluid. impm builds the same covering
+   * surface, then takes it back to where the fluid is (a morphological
+   * closing, exact for a flat surface at any position):
+   *
+   * 1. the distance d_C from each cell centre to the union of the particle
+   *    domains (boxes of half-length l_p = V_p^{1/dim} / 2, GIMP's eq. 10),
+   *    over the particles of the cell and of its vertex neighbours;
+   * 2. the covering set {d < r} with r = half the cell edge (eq. 33-34 with
+   *    the particle domain in place of its centre): psi = d - r outside it;
+   *    inside, psi by the fast sweeping method's upwind (Godunov) update of
+   *    |grad psi| = 1, swept from the outside inwards over a band of cells
+   *    (gaps narrower than 2 r are closed);
+   * 3. phi = psi + r.
+   *
+   * Cells with phi < 0 are fluid, the others air; cells outside the box are
+   * solid or air by the boundary type (PressurePoissonProblem).
+   */
+  template <int dim>
+  class LevelSet
+  {
+  public:
+    /// Computes phi and the cell types on the cells of @p table (which
+    /// must be up to date); collective.
+    void
+    compute(const CellTable<dim> &table, MaterialPoints<dim> &points);
+
+    /// phi at the cell centres (owned and ghost cells; far cells hold
+    /// +-far_value).
+    std::vector<double>   phi;
+    std::vector<CellType> type;
+
+    /// Number of band sweeps inside the covering set.
+    static constexpr unsigned int n_sweeps = 4;
+  };
+} // namespace impm

@@ -1,0 +1,108 @@
+#pragma once
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <deal.II/lac/trilinos_precondition.h>
+#include <deal.II/lac/trilinos_sparse_matrix.h>
+#include <deal.II/lac/trilinos_vector.h>
+
+#include <impm/background_grid.h>
+#include <impm/cell_table.h>
+#include <impm/level_set.h>
+
+#include <array>
+#include <memory>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /**
+   * The cell-centred pressure Poisson problem of iMPM (seed 1 eq. 28-32,
+   * 40-41): one unknown per fluid cell,
+   *
+   *   sum_faces T_f (p_C - p_N) = -V_C laplacian_C,   T_f = A_f / d_f,
+   *
+   * the two-point flux form of the 2 dim + 1 point Laplacian (eq. 30-31) that
+   * stays symmetric and conservative across hanging faces (one flux per
+   * subface, d_f the centre-to-centre distance). At a face to an air cell the
+   * ghost pressure p_G = (p_fs + (theta - 1) p_C) / theta (eq. 40) with
+   * theta = phi_C / (phi_C - phi_N) from the level set puts T_f / theta on
+   * the diagonal and T_f p_fs / theta on the right (eq. 41). Solid walls
+   * (no slip, free slip, fixed) have no flux (grad p . n = 0, section 4.3);
+   * behind free and open faces is air, with the surface on the face.
+   *
+   * The matrix is symmetric positive definite whenever every fluid region
+   * touches air; it is solved by CG with Trilinos ML (AMG) or Jacobi. The
+   * sparsity pattern, and with `Reuse preconditioner` the AMG hierarchy, are
+   * kept while the fluid cells stay the same.
+   */
+  template <int dim>
+  class PressurePoissonProblem
+  {
+  public:
+    static void
+    declare_parameters(ParameterHandler &prm);
+    void
+    parse_parameters(ParameterHandler &prm);
+
+    /// theta of eq. 40: the fraction of the centre distance from the fluid
+    /// centre to the surface, never below theta_min.
+    static double
+    theta(const double phi_fluid, const double phi_air)
+    {
+      const double t = phi_fluid / (phi_fluid - phi_air);
+      return t > theta_min ? (t < 1 ? t : 1.) : theta_min;
+    }
+    static constexpr double theta_min = 0.01;
+
+    /// True if cells behind box face @p boundary_id are air.
+    bool
+    air_behind(const unsigned int boundary_id) const
+    {
+      return boundary_types[boundary_id] == BoundaryType::free ||
+             boundary_types[boundary_id] == BoundaryType::open;
+    }
+
+    /**
+     * Assembles and solves with the right-hand side laplacian[C] (the
+     * wanted Laplacian of p at each fluid cell centre, (rho/dt) div v* in
+     * eq. 28) and the surface pressure p_fs; fills `pressure` (owned and
+     * ghost cells; air cells hold p_fs). Returns the CG iterations. Throws
+     * RunFailure when CG does not converge.
+     */
+    unsigned int
+    solve(const CellTable<dim>      &table,
+          const LevelSet<dim>       &level_set,
+          const std::vector<double> &laplacian,
+          const double               surface_pressure);
+
+    std::array<BoundaryType, 2 * dim> boundary_types;
+    std::vector<double>               pressure;
+
+    double       relative_tolerance    = 1e-8;
+    unsigned int maximum_iterations    = 1000;
+    bool         use_amg               = true;
+    bool         reuse_preconditioner  = true;
+
+    /// Totals over all solves (wall seconds on this rank, iterations,
+    /// fluid cells).
+    double             assembly_time     = 0;
+    double             setup_time        = 0;
+    double             cg_time           = 0;
+    unsigned long long total_iterations  = 0;
+    unsigned long long total_fluid_cells = 0;
+    unsigned int       n_solves          = 0;
+    unsigned int       n_setups          = 0;
+    unsigned int       last_iterations   = 0;
+
+  private:
+    std::vector<int>                         global_index;
+    std::vector<int>                         previous_global_index;
+    IndexSet                                 owned_rows;
+    TrilinosWrappers::SparseMatrix           matrix;
+    std::unique_ptr<TrilinosWrappers::PreconditionBase> preconditioner;
+    TrilinosWrappers::MPI::Vector            solution, rhs;
+  };
+} // namespace impm

@@ -1,0 +1,503 @@
+#include <deal.II/base/geometry_info.h>
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/timer.h>
+
+#include <impm/exceptions.h>
+#include <impm/incompressible_mpm.h>
+#include <impm/particle_properties.h>
+#include <impm/shape_functions.h>
+
+#include <cmath>
+#include <limits>
+
+namespace impm
+{
+  std::string
+  time_step_limit_name(const TimeStepLimit limit)
+  {
+    switch (limit)
+      {
+        case TimeStepLimit::advection:
+          return "advection";
+        case TimeStepLimit::viscosity:
+          return "viscosity";
+        case TimeStepLimit::maximum:
+          return "maximum time step";
+        case TimeStepLimit::fixed:
+          return "fixed time step";
+      }
+    return "";
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::declare_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Incompressible");
+    prm.declare_entry("PIC fraction",
+                      "0.03",
+                      Patterns::Double(0, 1),
+                      "chi of eq. 54: the particle velocity is chi times the "
+                      "interpolated grid velocity (PIC) plus 1 - chi times "
+                      "the old one with the interpolated increment (FLIP); "
+                      "in [0, 1].");
+    prm.declare_entry(
+      "Hourglass damping",
+      "0.05",
+      Patterns::Double(0),
+      "alpha_h of eq. 53; a pure hourglass mode is damped by the factor "
+      "1 - 2^dim alpha_h per step, so alpha_h must lie in [0, 2^-dim].");
+    prm.declare_entry("Free surface",
+                      "particles",
+                      Patterns::Selection("particles"),
+                      "particles: the level set is rebuilt from the material "
+                      "points every step (seed 1 section 4.1).");
+    prm.leave_subsection();
+    PressurePoissonProblem<dim>::declare_parameters(prm);
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::parse_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Incompressible");
+    pic_fraction     = prm.get_double("PIC fraction");
+    hourglass.alpha  = prm.get_double("Hourglass damping");
+    prm.leave_subsection();
+    const double alpha_max = 1. / (1u << dim);
+    if (hourglass.alpha > alpha_max)
+      throw InputError("Incompressible/Hourglass damping = " +
+                       Utilities::to_string(hourglass.alpha) +
+                       " is not allowed: it must lie in [0, " +
+                       Utilities::to_string(alpha_max) + "] in " +
+                       std::to_string(dim) +
+                       "D (a larger value reverses the modes).");
+    pressure_problem.parse_parameters(prm);
+    pressure_problem.boundary_types = grid.boundary_types;
+  }
+
+  template <int dim>
+  IncompressibleMPM<dim>::IncompressibleMPM(const BackgroundGrid<dim> &grid,
+                                            MaterialPoints<dim>       &points,
+                                            ExplicitMPM<dim>          &mpm,
+                                            const NewtonianFluid<dim> &fluid,
+                                            const Tensor<1, dim> &gravity,
+                                            CellTable<dim>       &table,
+                                            LevelSet<dim>        &level_set)
+      : table(table)
+      , level_set(level_set)
+      , grid(grid)
+      , points(points)
+      , mpm(mpm)
+      , fluid(fluid)
+      , gravity(gravity)
+  {
+    pressure_problem.boundary_types = grid.boundary_types;
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::update_dof_cache()
+  {
+    table.update(grid.get_triangulation());
+    if (dof_cache_generation == table.generation && !cell_dofs.empty())
+      return;
+    dof_cache_generation = table.generation;
+    cell_dofs.assign(table.n_cells(), {});
+    std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
+    for (const auto &cell : grid.dof_handler.active_cell_iterators())
+      {
+        if (cell->is_artificial())
+          continue;
+        cell->get_dof_indices(dofs);
+        for (unsigned int v = 0; v < (1u << dim); ++v)
+          for (unsigned int c = 0; c < dim; ++c)
+            cell_dofs[cell->active_cell_index()][v][c] =
+              dofs[grid.local_dof[v][c]];
+      }
+    gradient.reinit(mpm.mass);
+    weight.reinit(mpm.mass);
+    fluid_node.reinit(mpm.mass);
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::update_free_surface()
+  {
+    update_dof_cache();
+    Timer timer;
+    level_set.compute(table, points);
+    level_set_time += timer.wall_time();
+  }
+
+  template <int dim>
+  double
+  IncompressibleMPM<dim>::stable_time_step(const double   cfl,
+                                           const double   maximum,
+                                           TimeStepLimit &limit) const
+  {
+    using Props           = ParticleProperties<dim>;
+    const double g        = gravity.norm();
+    double       dt_adv   = std::numeric_limits<double>::infinity();
+    double       h_min    = std::numeric_limits<double>::infinity();
+    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+      {
+        if (!cell->is_locally_owned() ||
+            points.handler.n_particles_in_cell(cell) == 0)
+          continue;
+        double v2 = 0;
+        for (const auto &particle : points.handler.particles_in_cell(cell))
+          {
+            const auto props = particle.get_properties();
+            double     s     = 0;
+            for (unsigned int d = 0; d < dim; ++d)
+              s += props[Props::velocity + d] * props[Props::velocity + d];
+            v2 = std::max(v2, s);
+          }
+        double h = cell->extent_in_direction(0);
+        for (unsigned int d = 1; d < dim; ++d)
+          h = std::min(h, cell->extent_in_direction(d));
+        h_min           = std::min(h_min, h);
+        const double v  = std::sqrt(v2);
+        const double dt = g > 0 ? (std::sqrt(v2 + 2 * g * cfl * h) - v) / g :
+                                  (v > 0 ? cfl * h / v :
+                                           std::numeric_limits<double>::infinity());
+        dt_adv = std::min(dt_adv, dt);
+      }
+    dt_adv = Utilities::MPI::min(dt_adv, grid.communicator);
+    h_min  = Utilities::MPI::min(h_min, grid.communicator);
+    const double dt_viscous = cfl * fluid.viscous_time_step(h_min);
+    double       dt         = dt_adv;
+    limit                   = TimeStepLimit::advection;
+    if (dt_viscous < dt)
+      dt = dt_viscous, limit = TimeStepLimit::viscosity;
+    if (maximum > 0 && maximum < dt)
+      dt = maximum, limit = TimeStepLimit::maximum;
+    return dt;
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::divergence_at_centres(const Vector        &v,
+                                                std::vector<double> &div)
+  {
+    constexpr unsigned int n_vertices = 1u << dim;
+    const double           half_power = 1. / (1u << (dim - 1));
+    div.assign(table.n_cells(), 0.);
+    for (const unsigned int c : table.owned_cells)
+      {
+        if (level_set.type[c] != CellType::fluid)
+          continue;
+        double sum = 0; // eq. 29 at the centre: dN/dx_d = +-(1/2)^(dim-1)/h_d
+        for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+          for (unsigned int d = 0; d < dim; ++d)
+            sum += (((vertex >> d) & 1) ? 1. : -1.) / table.extents[c][d] *
+                   v(cell_dofs[c][vertex][d]);
+        div[c] = half_power * sum;
+      }
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::nodal_pressure_gradient(Vector &grad)
+  {
+    const auto  &p        = pressure_problem.pressure;
+    const auto  &phi      = level_set.phi;
+    const auto  &type     = level_set.type;
+    const double p_fs     = 0;
+    const auto   ghost_of = [&](const unsigned int fluid_cell,
+                              const unsigned int air_cell) {
+      // eq. 40: p_G = (p_fs + (theta - 1) p_F) / theta
+      const double t =
+        PressurePoissonProblem<dim>::theta(phi[fluid_cell], phi[air_cell]);
+      return (p_fs + (t - 1) * p[fluid_cell]) / t;
+    };
+    grad   = 0;
+    weight = 0;
+    for (const unsigned int c : table.owned_cells)
+      for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+        {
+          // Each face once: from its lower cell, from the finer side of a
+          // hanging face, and at the boundary.
+          if (f->relation == 2 || (f->relation == 0 && !f->upper))
+            continue;
+          const bool fluid_c = type[c] == CellType::fluid;
+          double     g       = 0; // d p / d x_direction on the face
+          if (f->neighbor < 0)
+            {
+              if (!fluid_c)
+                continue;
+              if (pressure_problem.air_behind(f->boundary_id))
+                {
+                  const double p_ghost = 2 * p_fs - p[c]; // theta = 1/2
+                  g = (f->upper ? p_ghost - p[c] : p[c] - p_ghost) /
+                      f->distance;
+                }
+              // A solid wall: grad p . n = 0 on it (section 4.3).
+            }
+          else
+            {
+              const unsigned int n       = f->neighbor;
+              const bool         fluid_n = type[n] == CellType::fluid;
+              if (!fluid_c && !fluid_n) // beta = 0 (eq. 49)
+                continue;
+              const double p_c = fluid_c ? p[c] : ghost_of(n, c);
+              const double p_n = fluid_n ? p[n] : ghost_of(c, n);
+              g = (f->upper ? p_n - p_c : p_c - p_n) / f->distance;
+            }
+          const unsigned int face = 2 * f->direction + f->upper;
+          for (unsigned int i = 0; i < GeometryInfo<dim>::vertices_per_face;
+               ++i)
+            {
+              const auto dof =
+                cell_dofs[c][GeometryInfo<dim>::face_to_cell_vertices(face, i)]
+                         [f->direction];
+              grad(dof) += g;
+              weight(dof) += 1;
+            }
+        }
+    grad.compress(VectorOperation::add);
+    weight.compress(VectorOperation::add);
+    for (unsigned int k = 0; k < grad.locally_owned_size(); ++k)
+      if (weight.local_element(k) > 0) // w = beta / sum beta (eq. 47-51)
+        grad.local_element(k) /= weight.local_element(k);
+    grad.update_ghost_values();
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::extrapolate_velocity()
+  {
+    constexpr unsigned int n_vertices = 1u << dim;
+    Vector                &v          = mpm.velocity_new;
+    const Vector          &m          = mpm.mass;
+
+    // Fluid nodes: the vertices of fluid cells.
+    fluid_node = 0;
+    for (const unsigned int c : table.owned_cells)
+      if (level_set.type[c] == CellType::fluid)
+        for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+          for (unsigned int d = 0; d < dim; ++d)
+            fluid_node(cell_dofs[c][vertex][d]) = 1;
+    fluid_node.compress(VectorOperation::max);
+    fluid_node.update_ghost_values();
+
+    // Two passes of constant extrapolation, each from the nodes of a cell
+    // that are sources into the others: first from the fluid nodes into the
+    // air nodes next to them (the decoupled free-surface scheme of section
+    // 4.4: the velocity just outside the surface is that just inside), then
+    // from the nodes with mass into those without (the RK3 stages may
+    // reach them).
+    for (unsigned int pass = 0; pass < 2; ++pass)
+      {
+        const auto is_source = [&](const types::global_dof_index i) {
+          return pass == 0 ? fluid_node(i) > 0 : m(i) > 0;
+        };
+        gradient = 0; // scratch: sums
+        weight   = 0; // scratch: counts
+        for (const unsigned int c : table.owned_cells)
+          {
+            unsigned int n_sources = 0;
+            for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+              n_sources += is_source(cell_dofs[c][vertex][0]);
+            if (n_sources == 0 || n_sources == n_vertices)
+              continue;
+            for (unsigned int d = 0; d < dim; ++d)
+              {
+                double mean = 0;
+                for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+                  if (is_source(cell_dofs[c][vertex][d]))
+                    mean += v(cell_dofs[c][vertex][d]);
+                mean /= n_sources;
+                for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+                  if (!is_source(cell_dofs[c][vertex][d]))
+                    {
+                      gradient(cell_dofs[c][vertex][d]) += mean;
+                      weight(cell_dofs[c][vertex][d]) += 1;
+                    }
+              }
+          }
+        gradient.compress(VectorOperation::add);
+        weight.compress(VectorOperation::add);
+        v.zero_out_ghost_values();
+        for (unsigned int k = 0; k < v.locally_owned_size(); ++k)
+          if (weight.local_element(k) > 0 &&
+              (pass == 0 ? !(fluid_node.local_element(k) > 0) :
+                           !(m.local_element(k) > 0) &&
+                             !(fluid_node.local_element(k) > 0)))
+            v.local_element(k) =
+              gradient.local_element(k) / weight.local_element(k);
+        v.update_ghost_values();
+      }
+    v.zero_out_ghost_values();
+    grid.velocity_constraints.distribute(v);
+    v.update_ghost_values();
+  }
+
+  template <int dim>
+  Tensor<1, dim>
+  IncompressibleMPM<dim>::velocity_at(const unsigned int c,
+                                      const Point<dim>  &x) const
+  {
+    const int          found = table.find_near(c, x);
+    const unsigned int k     = found >= 0 ? found : c;
+    std::array<std::array<double, 2>, dim> w;
+    for (unsigned int d = 0; d < dim; ++d)
+      {
+        // Outside the neighbourhood: the nearest point of the own cell.
+        const double xi =
+          std::min(1., std::max(0., (x[d] - table.lower[k][d]) /
+                                      table.extents[k][d]));
+        w[d] = {{1 - xi, xi}};
+      }
+    Tensor<1, dim> u;
+    for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
+      {
+        double N = 1;
+        for (unsigned int d = 0; d < dim; ++d)
+          N *= w[d][(vertex >> d) & 1];
+        for (unsigned int d = 0; d < dim; ++d)
+          u[d] += N * mpm.velocity_new(cell_dofs[k][vertex][d]);
+      }
+    return u;
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::grid_to_particles(const double dt)
+  {
+    using Props                       = ParticleProperties<dim>;
+    constexpr unsigned int n_vertices = 1u << dim;
+    const bool             viscous    = fluid.viscosity > 0;
+    const double           chi        = pic_fraction;
+    Q1Shape<dim>           shape;
+
+    // Walls the points must not cross (the RK3 stages may overshoot by
+    // round-off): every face but open and free ones.
+    std::array<bool, 2 * dim> closed;
+    for (unsigned int f = 0; f < 2 * dim; ++f)
+      closed[f] = !pressure_problem.air_behind(f);
+
+    for (const unsigned int c : table.owned_cells)
+      {
+        const auto &cell = table.cells[c];
+        if (points.handler.n_particles_in_cell(cell) == 0)
+          continue;
+        std::array<double, dim> inverse_h;
+        for (unsigned int d = 0; d < dim; ++d)
+          inverse_h[d] = 1. / table.extents[c][d];
+        std::array<std::array<double, dim>, n_vertices> v_new, dv;
+        for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+          for (unsigned int d = 0; d < dim; ++d)
+            {
+              const auto i     = cell_dofs[c][vertex][d];
+              v_new[vertex][d] = mpm.velocity_new(i);
+              dv[vertex][d]    = v_new[vertex][d] - mpm.velocity_old(i);
+            }
+        const double p_cell = level_set.type[c] == CellType::fluid ?
+                                pressure_problem.pressure[c] :
+                                0.;
+        for (auto &particle : points.handler.particles_in_cell(cell))
+          {
+            ArrayView<double> props = particle.get_properties();
+            shape.evaluate(particle.get_reference_location(), inverse_h);
+            Tensor<1, dim> v_grid, increment;
+            Tensor<2, dim> velocity_gradient;
+            for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+              for (unsigned int d = 0; d < dim; ++d)
+                {
+                  v_grid[d] += shape.value[vertex] * v_new[vertex][d];
+                  increment[d] += shape.value[vertex] * dv[vertex][d];
+                  if (viscous)
+                    for (unsigned int e = 0; e < dim; ++e)
+                      velocity_gradient[d][e] +=
+                        v_new[vertex][d] * shape.gradient[vertex][e];
+                }
+            // PIC/FLIP blend (eq. 54-55).
+            for (unsigned int d = 0; d < dim; ++d)
+              props[Props::velocity + d] =
+                chi * v_grid[d] +
+                (1 - chi) * (props[Props::velocity + d] + increment[d]);
+
+            // RK3-TVD in the (frozen) new grid velocity.
+            const Point<dim> x0 = particle.get_location();
+            const Point<dim> x1 = x0 + dt * v_grid;
+            const Point<dim> x2 =
+              0.75 * x0 + 0.25 * (x1 + dt * velocity_at(c, x1));
+            Point<dim> x =
+              (1. / 3.) * x0 + (2. / 3.) * (x2 + dt * velocity_at(c, x2));
+            for (unsigned int d = 0; d < dim; ++d)
+              {
+                if (closed[2 * d] && x[d] < grid.lower_corner[d])
+                  x[d] = grid.lower_corner[d];
+                if (closed[2 * d + 1] && x[d] > grid.upper_corner[d])
+                  x[d] = grid.upper_corner[d];
+              }
+            particle.set_location(x);
+
+            // sigma = s - p I (eq. 24; only s enters the internal force).
+            SymmetricTensor<2, dim> sigma;
+            if (viscous)
+              sigma = fluid.deviatoric_stress(symmetrize(velocity_gradient));
+            for (unsigned int d = 0; d < dim; ++d)
+              sigma[d][d] -= p_cell;
+            write_symmetric_tensor(sigma, &props[Props::stress]);
+          }
+      }
+  }
+
+  template <int dim>
+  double
+  IncompressibleMPM<dim>::step(const std::function<double()> &choose_time_step,
+                               const double                   time)
+  {
+    Timer timer;
+    update_dof_cache();
+    mpm.internal_force = fluid.viscosity > 0 ?
+                           ExplicitMPM<dim>::InternalForce::deviatoric :
+                           ExplicitMPM<dim>::InternalForce::none;
+    // 1-2: P2G and v* (eq. 26).
+    mpm.particle_to_grid(/*forces=*/true);
+    mpm.mass.update_ghost_values();
+    const double dt = choose_time_step();
+    mpm.update_grid(dt, time);
+    transfer_time += timer.wall_time();
+
+    // 3: the free surface.
+    update_free_surface();
+
+    // 4: the pressure Poisson problem, laplacian p = (rho / dt) div v*.
+    timer.restart();
+    divergence_at_centres(mpm.velocity_new, divergence);
+    laplacian.resize(divergence.size());
+    for (unsigned int c = 0; c < divergence.size(); ++c)
+      laplacian[c] = fluid.density / dt * divergence[c];
+    pressure_problem.solve(table, level_set, laplacian, 0.);
+
+    // 5: v = v* - dt / rho grad p at the nodes with mass (eq. 25).
+    nodal_pressure_gradient(gradient);
+    Vector      &v     = mpm.velocity_new;
+    const double scale = dt / fluid.density;
+    v.zero_out_ghost_values();
+    for (unsigned int k = 0; k < v.locally_owned_size(); ++k)
+      if (mpm.mass.local_element(k) > 0)
+        v.local_element(k) -= scale * gradient.local_element(k);
+    grid.velocity_constraints.distribute(v);
+    v.update_ghost_values();
+    pressure_time += timer.wall_time();
+
+    // 6-8: hourglass damping, extrapolation, G2P, sort.
+    timer.restart();
+    hourglass.apply(grid, points, v);
+    extrapolate_velocity(); // applies the velocity conditions
+    grid_to_particles(dt);
+    points.sort_into_cells(grid, time + dt);
+    transfer_time += timer.wall_time();
+    mpm.previous_dt = dt;
+    return dt;
+  }
+
+  template class IncompressibleMPM<1>;
+  template class IncompressibleMPM<2>;
+  template class IncompressibleMPM<3>;
+} // namespace impm

@@ -1,0 +1,247 @@
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/timer.h>
+
+#include <deal.II/lac/solver_cg.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/trilinos_sparsity_pattern.h>
+
+#include <impm/exceptions.h>
+#include <impm/pressure_poisson_problem.h>
+
+#include <sstream>
+
+namespace impm
+{
+  template <int dim>
+  void
+  PressurePoissonProblem<dim>::declare_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Pressure solver");
+    prm.declare_entry("Relative tolerance",
+                      "1e-8",
+                      Patterns::Double(0, 1),
+                      "CG stops when the residual of the pressure Poisson "
+                      "problem falls below this fraction of the norm of its "
+                      "right-hand side; in (0, 1).");
+    prm.declare_entry("Maximum iterations",
+                      "1000",
+                      Patterns::Integer(1),
+                      "CG iterations allowed per solve; a solve that does "
+                      "not converge within them fails the run (exit 2).");
+    prm.declare_entry("Preconditioner",
+                      "AMG",
+                      Patterns::Selection("AMG|Jacobi"),
+                      "AMG: Trilinos ML algebraic multigrid; Jacobi: the "
+                      "diagonal (for comparison).");
+    prm.declare_entry("Reuse preconditioner",
+                      "true",
+                      Patterns::Bool(),
+                      "Keep the AMG hierarchy from one step to the next "
+                      "while the set of fluid cells does not change.");
+    prm.leave_subsection();
+  }
+
+  template <int dim>
+  void
+  PressurePoissonProblem<dim>::parse_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Pressure solver");
+    relative_tolerance = prm.get_double("Relative tolerance");
+    maximum_iterations = prm.get_integer("Maximum iterations");
+    use_amg            = prm.get("Preconditioner") == "AMG";
+    reuse_preconditioner = prm.get_bool("Reuse preconditioner");
+    prm.leave_subsection();
+    if (!(relative_tolerance > 0 && relative_tolerance < 1))
+      throw InputError("Pressure solver/Relative tolerance = " +
+                       Utilities::to_string(relative_tolerance) +
+                       " is not allowed: it must lie in (0, 1).");
+  }
+
+  template <int dim>
+  unsigned int
+  PressurePoissonProblem<dim>::solve(const CellTable<dim>      &table,
+                                     const LevelSet<dim>       &level_set,
+                                     const std::vector<double> &laplacian,
+                                     const double surface_pressure)
+  {
+    const MPI_Comm     comm = table.communicator;
+    const unsigned int n    = table.n_cells();
+    Timer              timer;
+
+    // Number the fluid cells: owned ones contiguously per rank.
+    global_index.assign(n, -1);
+    int n_local = 0;
+    for (const unsigned int c : table.owned_cells)
+      if (level_set.type[c] == CellType::fluid)
+        global_index[c] = n_local++;
+    int offset = 0;
+    MPI_Exscan(&n_local, &offset, 1, MPI_INT, MPI_SUM, comm);
+    if (Utilities::MPI::this_mpi_process(comm) == 0)
+      offset = 0;
+    for (const unsigned int c : table.owned_cells)
+      if (global_index[c] >= 0)
+        global_index[c] += offset;
+    table.exchange_to_ghosts(global_index);
+    const int n_global = Utilities::MPI::sum(n_local, comm);
+
+    pressure.resize(n);
+    std::vector<double> old_pressure = pressure;
+    std::fill(pressure.begin(), pressure.end(), surface_pressure);
+    if (n_global == 0)
+      {
+        last_iterations = 0;
+        return 0;
+      }
+
+    const bool same_cells =
+      !Utilities::MPI::logical_or(global_index != previous_global_index,
+                                  comm) &&
+      matrix.m() == static_cast<unsigned int>(n_global);
+    if (!same_cells)
+      {
+        owned_rows = IndexSet(n_global);
+        owned_rows.add_range(offset, offset + n_local);
+        owned_rows.compress();
+        TrilinosWrappers::SparsityPattern sparsity(owned_rows,
+                                                   owned_rows,
+                                                   comm);
+        for (const unsigned int c : table.owned_cells)
+          if (global_index[c] >= 0)
+            {
+              sparsity.add(global_index[c], global_index[c]);
+              for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+                if (f->neighbor >= 0 && global_index[f->neighbor] >= 0)
+                  sparsity.add(global_index[c], global_index[f->neighbor]);
+            }
+        sparsity.compress();
+        matrix.reinit(sparsity);
+        solution.reinit(owned_rows, comm);
+        rhs.reinit(owned_rows, comm);
+      }
+    previous_global_index = global_index;
+
+    // Rows: two-point fluxes, ghost-fluid Dirichlet terms (eq. 40-41).
+    matrix = 0;
+    std::vector<types::global_dof_index> columns;
+    std::vector<double>                  values;
+    for (const unsigned int c : table.owned_cells)
+      {
+        const int row = global_index[c];
+        if (row < 0)
+          continue;
+        columns.assign(1, row);
+        values.assign(1, 0.);
+        double volume = 1;
+        for (unsigned int d = 0; d < dim; ++d)
+          volume *= table.extents[c][d];
+        double b = -volume * laplacian[c];
+        for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+          {
+            const double T = f->area / f->distance;
+            if (f->neighbor < 0)
+              {
+                if (air_behind(f->boundary_id)) // the surface on the face
+                  {
+                    values[0] += T / 0.5;
+                    b += T / 0.5 * surface_pressure;
+                  }
+                continue; // solid wall: no flux
+              }
+            const int column = global_index[f->neighbor];
+            if (column >= 0)
+              {
+                values[0] += T;
+                columns.push_back(column);
+                values.push_back(-T);
+              }
+            else
+              {
+                const double t =
+                  theta(level_set.phi[c], level_set.phi[f->neighbor]);
+                values[0] += T / t;
+                b += T / t * surface_pressure;
+              }
+          }
+        matrix.set(row, columns.size(), columns.data(), values.data());
+        rhs(row)      = b;
+        solution(row) = old_pressure.size() == n ? old_pressure[c] : 0.;
+      }
+    matrix.compress(VectorOperation::insert);
+    rhs.compress(VectorOperation::insert);
+    solution.compress(VectorOperation::insert);
+    assembly_time += timer.wall_time();
+
+    timer.restart();
+    if (!same_cells || !reuse_preconditioner || !preconditioner)
+      {
+        if (use_amg)
+          {
+            auto amg = std::make_unique<TrilinosWrappers::PreconditionAMG>();
+            TrilinosWrappers::PreconditionAMG::AdditionalData data;
+            data.elliptic              = true;
+            data.higher_order_elements = false;
+            data.smoother_sweeps       = 2;
+            data.aggregation_threshold = 0.02;
+            amg->initialize(matrix, data);
+            preconditioner = std::move(amg);
+          }
+        else
+          {
+            auto jacobi =
+              std::make_unique<TrilinosWrappers::PreconditionJacobi>();
+            jacobi->initialize(matrix);
+            preconditioner = std::move(jacobi);
+          }
+        ++n_setups;
+      }
+    setup_time += timer.wall_time();
+
+    timer.restart();
+    const double rhs_norm = rhs.l2_norm();
+    unsigned int iterations = 0;
+    if (rhs_norm > 0)
+      {
+        SolverControl control(maximum_iterations,
+                              relative_tolerance * rhs_norm,
+                              /*log_history=*/false,
+                              /*log_result=*/false);
+        SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
+        try
+          {
+            cg.solve(matrix, solution, rhs, *preconditioner);
+          }
+        catch (const SolverControl::NoConvergence &e)
+          {
+            std::ostringstream message;
+            message << "the pressure Poisson problem (" << n_global
+                    << " fluid cells) did not converge: CG reached "
+                    << e.last_step << " iterations (Pressure solver/Maximum "
+                    << "iterations = " << maximum_iterations
+                    << ") with the residual " << e.last_residual
+                    << " above the tolerance "
+                    << relative_tolerance * rhs_norm
+                    << "; raise the iterations or lower the time step.";
+            throw RunFailure(message.str());
+          }
+        iterations = control.last_step();
+      }
+    else
+      solution = 0;
+    cg_time += timer.wall_time();
+
+    for (const unsigned int c : table.owned_cells)
+      if (global_index[c] >= 0)
+        pressure[c] = solution(global_index[c]);
+    table.exchange_to_ghosts(pressure);
+
+    last_iterations = iterations;
+    total_iterations += iterations;
+    total_fluid_cells += n_global;
+    ++n_solves;
+    return iterations;
+  }
+
+  template class PressurePoissonProblem<1>;
+  template class PressurePoissonProblem<2>;
+  template class PressurePoissonProblem<3>;
+} // namespace impm
