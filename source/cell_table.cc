@@ -48,6 +48,7 @@ namespace impm
     owned_cells.clear();
     face_start.assign(n + 1, 0);
     faces.clear();
+    group_cells.clear();
     for (const auto &cell : tria.active_cell_iterators())
       {
         const unsigned int c = cell->active_cell_index();
@@ -94,8 +95,13 @@ namespace impm
             if constexpr (dim > 1)
               if (cell->neighbor(f)->has_children())
               {
-                // Finer neighbours behind a hanging face: one two-point
-                // flux per subface.
+                // Finer neighbours behind a hanging face: one entry per
+                // subface, all sharing the group of the fine cells.
+                const unsigned int group_begin = group_cells.size();
+                for (unsigned int s = 0; s < cell->face(f)->n_children(); ++s)
+                  group_cells.push_back(
+                    cell->neighbor_child_on_subface(f, s)->active_cell_index());
+                const unsigned int group_end = group_cells.size();
                 for (unsigned int s = 0; s < cell->face(f)->n_children(); ++s)
                   {
                     const auto child = cell->neighbor_child_on_subface(f, s);
@@ -111,7 +117,9 @@ namespace impm
                                      2,
                                      sub_area,
                                      0.5 * (extents[c][d] +
-                                            child->extent_in_direction(d))});
+                                            child->extent_in_direction(d)),
+                                     group_begin,
+                                     group_end});
                   }
                 continue;
               }
@@ -119,6 +127,23 @@ namespace impm
             while (neighbor->has_children()) // 1D: the adjacent child
               neighbor = neighbor->child(f == 0 ? 1 : 0);
             const unsigned int k        = neighbor->active_cell_index();
+            unsigned int group_begin = 0, group_end = 0;
+            if constexpr (dim > 1)
+              if (neighbor->level() < cell->level())
+                {
+                  // This cell's siblings on the parent's face f.
+                  group_begin = group_cells.size();
+                  const auto parent = cell->parent();
+                  for (unsigned int s = 0;
+                       s < GeometryInfo<dim>::max_children_per_face;
+                       ++s)
+                    group_cells.push_back(
+                      parent
+                        ->child(GeometryInfo<dim>::child_cell_on_face(
+                          RefinementCase<dim>::isotropic_refinement, f, s))
+                        ->active_cell_index());
+                  group_end = group_cells.size();
+                }
             faces.push_back(
               {static_cast<int>(k),
                static_cast<unsigned char>(d),
@@ -127,7 +152,9 @@ namespace impm
                static_cast<unsigned char>(
                  neighbor->level() < cell->level() ? 1 : 0),
                area, // a coarser neighbour: this cell's face is the subface
-               0.5 * (extents[c][d] + neighbor->extent_in_direction(d))});
+               0.5 * (extents[c][d] + neighbor->extent_in_direction(d)),
+               group_begin,
+               group_end});
           }
       }
     face_start[n] = faces.size();

@@ -241,8 +241,17 @@ namespace impm
               const bool         fluid_n = type[n] == CellType::fluid;
               if (!fluid_c && !fluid_n) // beta = 0 (eq. 49)
                 continue;
-              const double p_c = fluid_c ? p[c] : ghost_of(n, c);
-              const double p_n = fluid_n ? p[n] : ghost_of(c, n);
+              double p_c = fluid_c ? p[c] : ghost_of(n, c);
+              double p_n = fluid_n ? p[n] : ghost_of(c, n);
+              if (pressure_problem.hanging_face_is_fluid(table, *f, c))
+                {
+                  // The fine side of a hanging face: the mean of the fine
+                  // cells against the coarse one, as in the Poisson flux.
+                  p_c = 0;
+                  for (unsigned int k = f->group_begin; k < f->group_end; ++k)
+                    p_c += p[table.group_cells[k]];
+                  p_c /= f->group_end - f->group_begin;
+                }
               g = (f->upper ? p_n - p_c : p_c - p_n) / f->distance;
             }
           const unsigned int face = 2 * f->direction + f->upper;

@@ -118,12 +118,18 @@ namespace impm
 
     // 2. Depth u = -psi into the covering set {d < r}: fixed outside it,
     //    swept inwards (forward and backward orders alternate).
-    std::vector<double> u(n, infinity), r(n, 0.);
+    // One closing radius for all cells (u of cells with different r would
+    // not compare): half the finest cell edge.
+    double r_min = infinity;
+    for (const unsigned int k : table.owned_cells)
+      r_min = std::min(r_min,
+                       0.5 * *std::min_element(table.extents[k].begin(),
+                                               table.extents[k].end()));
+    r_min = Utilities::MPI::min(r_min, table.communicator);
+    std::vector<double> u(n, infinity), r(n, r_min);
     for (unsigned int k = 0; k < n; ++k)
       if (table.relevant[k])
         {
-          r[k] = 0.5 * *std::min_element(table.extents[k].begin(),
-                                         table.extents[k].end());
           if (d[k] >= r[k])
             u[k] = std::isfinite(d[k]) ? r[k] - d[k] : -infinity;
         }

@@ -166,6 +166,16 @@ namespace impm
       std::vector<std::string>                names;
     };
 
+    // zlib's best compression took 60 % of a 2D dam break run with a frame
+    // every 20 ms; best speed writes files about as small.
+    DataOutBase::VtkFlags
+    fast_vtk_flags()
+    {
+      DataOutBase::VtkFlags flags;
+      flags.compression_level = DataOutBase::VtkFlags::best_speed;
+      return flags;
+    }
+
     std::string
     piece_name(const std::string &base, const unsigned int rank)
     {
@@ -214,6 +224,7 @@ namespace impm
     ParticlePatches<dim> patches(points,
                                  Utilities::MPI::this_mpi_process(
                                    communicator));
+    patches.set_flags(fast_vtk_flags());
     write_pieces_and_record(directory, base, communicator, patches);
   }
 
@@ -275,6 +286,7 @@ namespace impm
                                  DataOut<dim>::type_cell_data);
       }
     data_out.build_patches(grid.mapping);
+    data_out.set_flags(fast_vtk_flags());
     write_pieces_and_record(directory, base, communicator, data_out);
   }
 

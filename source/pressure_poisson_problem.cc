@@ -8,10 +8,56 @@
 #include <impm/exceptions.h>
 #include <impm/pressure_poisson_problem.h>
 
+#include <algorithm>
 #include <sstream>
 
 namespace impm
 {
+  namespace
+  {
+    // Sums the values of repeated columns (the diagonal and the siblings
+    // of hanging faces appear more than once).
+    void
+    merge_duplicates(std::vector<types::global_dof_index> &columns,
+                     std::vector<double>                  &values)
+    {
+      std::vector<std::pair<types::global_dof_index, double>> entries;
+      for (unsigned int i = 0; i < columns.size(); ++i)
+        entries.emplace_back(columns[i], values[i]);
+      std::sort(entries.begin(), entries.end(), [](const auto &a, const auto &b) {
+        return a.first < b.first;
+      });
+      columns.clear();
+      values.clear();
+      for (const auto &[column, value] : entries)
+        if (!columns.empty() && columns.back() == column)
+          values.back() += value;
+        else
+          {
+            columns.push_back(column);
+            values.push_back(value);
+          }
+    }
+  } // namespace
+
+  template <int dim>
+  bool
+  PressurePoissonProblem<dim>::hanging_face_is_fluid(
+    const CellTable<dim>                 &table,
+    const typename CellTable<dim>::Face  &face,
+    const unsigned int                    cell) const
+  {
+    if (face.group_end == face.group_begin || face.neighbor < 0)
+      return false;
+    const unsigned int coarse = face.relation == 2 ? cell : face.neighbor;
+    if (global_index[coarse] < 0)
+      return false;
+    for (unsigned int g = face.group_begin; g < face.group_end; ++g)
+      if (global_index[table.group_cells[g]] < 0)
+        return false;
+    return true;
+  }
+
   template <int dim>
   void
   PressurePoissonProblem<dim>::declare_parameters(ParameterHandler &prm)
@@ -110,8 +156,14 @@ namespace impm
             {
               sparsity.add(global_index[c], global_index[c]);
               for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
-                if (f->neighbor >= 0 && global_index[f->neighbor] >= 0)
-                  sparsity.add(global_index[c], global_index[f->neighbor]);
+                {
+                  if (f->neighbor >= 0 && global_index[f->neighbor] >= 0)
+                    sparsity.add(global_index[c], global_index[f->neighbor]);
+                  for (unsigned int g = f->group_begin; g < f->group_end; ++g)
+                    if (global_index[table.group_cells[g]] >= 0)
+                      sparsity.add(global_index[c],
+                                   global_index[table.group_cells[g]]);
+                }
             }
         sparsity.compress();
         matrix.reinit(sparsity);
@@ -147,6 +199,38 @@ namespace impm
                   }
                 continue; // solid wall: no flux
               }
+            if (hanging_face_is_fluid(table, *f, c))
+              {
+                // The consistent flux of a hanging face: T_C (p_C - mean of
+                // the fine p)^2 in the energy, T_C = A_C / d, so that linear
+                // pressures see no spurious tangential flux.
+                const unsigned int n_fine = f->group_end - f->group_begin;
+                const double       T_C    = f->area * n_fine / f->distance;
+                const double       w      = 1. / n_fine;
+                if (f->relation == 2) // the coarse cell, once per face
+                  {
+                    if (static_cast<unsigned int>(f->neighbor) !=
+                        table.group_cells[f->group_begin])
+                      continue;
+                    values[0] += T_C;
+                    for (unsigned int g = f->group_begin; g < f->group_end; ++g)
+                      {
+                        columns.push_back(global_index[table.group_cells[g]]);
+                        values.push_back(-T_C * w);
+                      }
+                  }
+                else // a fine cell
+                  {
+                    columns.push_back(global_index[f->neighbor]);
+                    values.push_back(-T_C * w);
+                    for (unsigned int g = f->group_begin; g < f->group_end; ++g)
+                      {
+                        columns.push_back(global_index[table.group_cells[g]]);
+                        values.push_back(T_C * w * w);
+                      }
+                  }
+                continue;
+              }
             const int column = global_index[f->neighbor];
             if (column >= 0)
               {
@@ -162,6 +246,7 @@ namespace impm
                 b += T / t * surface_pressure;
               }
           }
+        merge_duplicates(columns, values);
         matrix.set(row, columns.size(), columns.data(), values.data());
         rhs(row)      = b;
         solution(row) = old_pressure.size() == n ? old_pressure[c] : 0.;

@@ -41,6 +41,11 @@ namespace impm
       unsigned char relation;
       double        area;        ///< the (sub)face area
       double        distance;    ///< centre-to-centre (boundary: extent)
+      /// At a hanging face (relation 1 or 2): the fine cells on it,
+      /// group_cells[group_begin .. group_end), each with the area fraction
+      /// 1 / 2^(dim-1); the coarse cell is `neighbor` (relation 1) or this
+      /// cell (relation 2).
+      unsigned int group_begin = 0, group_end = 0;
     };
 
     CellTable() = default;
@@ -73,6 +78,9 @@ namespace impm
     {
       return faces.data() + face_start[c + 1];
     }
+
+    /// The fine cells of a hanging face (see Face::group_begin).
+    std::vector<unsigned int> group_cells;
 
     /// The cells sharing a vertex with @p c, @p c included.
     const unsigned int *

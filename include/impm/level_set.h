@@ -29,7 +29,7 @@ namespace impm
    * 1. the distance d_C from each cell centre to the union of the particle
    *    domains (boxes of half-length l_p = V_p^{1/dim} / 2, GIMP's eq. 10),
    *    over the particles of the cell and of its vertex neighbours;
-   * 2. the covering set {d < r} with r = half the cell edge (eq. 33-34 with
+   * 2. the covering set {d < r} with r = half the finest cell edge (eq. 33-34 with
    *    the particle domain in place of its centre): psi = d - r outside it;
    *    inside, psi by the fast sweeping method's upwind (Godunov) update of
    *    |grad psi| = 1, swept from the outside inwards over a band of cells

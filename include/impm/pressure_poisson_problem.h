@@ -26,7 +26,12 @@ namespace impm
    *
    * the two-point flux form of the 2 dim + 1 point Laplacian (eq. 30-31) that
    * stays symmetric and conservative across hanging faces (one flux per
-   * subface, d_f the centre-to-centre distance). At a face to an air cell the
+   * subface, d_f the centre-to-centre distance). At a hanging face with
+   * fluid on both sides the flux is that of the whole face between the
+   * coarse cell and the mean of the fine cells, T_C (p_C - mean p_f), which
+   * is consistent (exact for linear p) and keeps the matrix symmetric
+   * positive definite; next to air each subface has its own two-point
+   * flux with the ghost pressure. At a face to an air cell the
    * ghost pressure p_G = (p_fs + (theta - 1) p_C) / theta (eq. 40) with
    * theta = phi_C / (phi_C - phi_N) from the level set puts T_f / theta on
    * the diagonal and T_f p_fs / theta on the right (eq. 41). Solid walls
@@ -77,6 +82,14 @@ namespace impm
           const LevelSet<dim>       &level_set,
           const std::vector<double> &laplacian,
           const double               surface_pressure);
+
+    /// True if @p face of @p cell is a hanging face with fluid on both
+    /// sides (then the consistent flux of the whole face is used); valid
+    /// after solve() numbered the cells.
+    bool
+    hanging_face_is_fluid(const CellTable<dim>                &table,
+                          const typename CellTable<dim>::Face &face,
+                          const unsigned int                   cell) const;
 
     std::array<BoundaryType, 2 * dim> boundary_types;
     std::vector<double>               pressure;

@@ -57,9 +57,24 @@ namespace
 
 namespace
 {
+  // The columns a parameter file's line `# unprinted: a, b` names: values
+  // at round-off level (a hydrostatic pressure error of 1e-8), asserted by
+  // `# check:` bounds instead.
+  std::vector<std::string>
+  unprinted_columns(const std::string &prm_file)
+  {
+    std::ifstream prm(prm_file);
+    for (std::string line; std::getline(prm, line);)
+      if (line.rfind("# unprinted:", 0) == 0)
+        return dealii::Utilities::split_string_list(line.substr(12));
+    return {};
+  }
+
   // Writes run/NAME (a CSV with one header line) as described above.
   void
-  print_csv(const std::string &name, std::ostream &out)
+  print_csv(const std::string              &name,
+            std::ostream                   &out,
+            const std::vector<std::string> &unprinted = {})
   {
     std::ifstream statistics("run/" + name);
     if (!statistics)
@@ -80,8 +95,13 @@ namespace
 
     out << name << ":\n";
     bool first = true;
+    const auto printed = [&](const unsigned int c) {
+      return columns[c] != "wall_time" &&
+             std::find(unprinted.begin(), unprinted.end(), columns[c]) ==
+               unprinted.end();
+    };
     for (unsigned int c = 0; c < columns.size(); ++c)
-      if (columns[c] != "wall_time")
+      if (printed(c))
         {
           out << (first ? "" : ";") << columns[c];
           first = false;
@@ -91,7 +111,7 @@ namespace
       {
         first = true;
         for (unsigned int c = 0; c < row.size(); ++c)
-          if (columns[c] != "wall_time")
+          if (printed(c))
             {
               const bool integer =
                 columns[c] == "step" || columns[c].rfind("n_", 0) == 0;
@@ -100,6 +120,65 @@ namespace
               first = false;
             }
         out << '\n';
+      }
+  }
+  // The physics checks of the parameter file: lines
+  //   # check: COLUMN at TIME|max|min|last in LOW HIGH
+  // (max and min over the rows after t = 0)
+  // print "check ...: yes" when the value of statistics.csv lies in
+  // [LOW, HIGH], "no" otherwise (the bound, not the value, is the
+  // assertion; the value itself is in the table).
+  void
+  print_checks(const std::string &prm_file, std::ostream &out)
+  {
+    std::ifstream prm(prm_file), statistics("run/statistics.csv");
+    if (!prm || !statistics)
+      return;
+    std::string header;
+    std::getline(statistics, header);
+    const auto columns = dealii::Utilities::split_string_list(header);
+    std::vector<std::vector<double>> rows;
+    for (std::string line; std::getline(statistics, line);)
+      rows.push_back(dealii::Utilities::string_to_double(
+        dealii::Utilities::split_string_list(line)));
+    for (std::string line; std::getline(prm, line);)
+      {
+        const std::string tag = "# check:";
+        if (line.rfind(tag, 0) != 0)
+          continue;
+        std::istringstream words(line.substr(tag.size()));
+        std::string        column, where, in;
+        double             low = 0, high = 0;
+        words >> column >> where;
+        double at_time = 0;
+        if (where == "at")
+          words >> at_time;
+        words >> in >> low >> high;
+        const auto c =
+          std::find(columns.begin(), columns.end(), column) - columns.begin();
+        bool ok = !rows.empty() && c < static_cast<long>(columns.size());
+        if (ok)
+          {
+            double value = rows.back()[c];
+            if (where == "max" || where == "min") // over t > 0
+              for (const auto &row : rows)
+                if (row[0] > 0)
+                  value = where == "max" ? std::max(value, row[c]) :
+                                           std::min(value, row[c]);
+            else if (where == "at")
+              {
+                double best = 1e300;
+                for (const auto &row : rows)
+                  if (std::abs(row[0] - at_time) < best)
+                    best = std::abs(row[0] - at_time), value = row[c];
+              }
+            ok = value >= low && value <= high;
+          }
+        out << "check " << column << ' ' << where;
+        if (where == "at")
+          out << ' ' << at_time;
+        out << " in [" << low << ", " << high << "]: " << (ok ? "yes" : "no")
+            << '\n';
       }
   }
 } // namespace
@@ -152,7 +231,8 @@ main(int argc, char **argv)
       out << '\n';
     }
 
+  print_checks(prm_file, out);
   for (const char *name : {"statistics.csv", "stability.csv"})
-    print_csv(name, out);
+    print_csv(name, out, unprinted_columns(prm_file));
   return 0;
 }
