@@ -169,6 +169,30 @@ namespace impm
               sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
             if (internal_force == InternalForce::deviatoric)
               sigma = deviator(sigma);
+            if (gimp != nullptr)
+              {
+                // GIMP: straight into the nodal vectors (no hanging nodes).
+                gimp->evaluate(cell->active_cell_index(),
+                               particle.get_location(),
+                               gimp_half_length(m_p),
+                               gimp_weights);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int c = 0; c < dim; ++c)
+                    {
+                      const auto   i  = gimp_weights.dofs[k][c];
+                      const double mN = m_p * gimp_weights.value[k];
+                      mass(i) += mN;
+                      momentum(i) += mN * props[Props::velocity + c];
+                      if (!forces)
+                        continue;
+                      double div = 0;
+                      if (internal_force != InternalForce::none)
+                        for (unsigned int d = 0; d < dim; ++d)
+                          div += sigma[c][d] * gimp_weights.gradient[k][d];
+                      force(i) += mN * gravity[c] - V_p * div; // eq. 14-15
+                    }
+                continue;
+              }
             for (unsigned int v = 0; v < n_vertices; ++v)
               {
                 const double mN = m_p * shape.value[v];
@@ -186,6 +210,8 @@ namespace impm
                   }
               }
           }
+        if (gimp != nullptr)
+          continue;
         for (unsigned int v = 0; v < n_vertices; ++v)
           for (unsigned int c = 0; c < dim; ++c)
             {
@@ -282,14 +308,33 @@ namespace impm
         for (auto &particle : points.handler.particles_in_cell(cell))
           {
             ArrayView<double> props = particle.get_properties();
-            shape.evaluate(particle.get_reference_location(), inverse_h);
-            Tensor<1, dim> increment, grid_velocity;
-            for (unsigned int v = 0; v < n_vertices; ++v)
-              for (unsigned int c = 0; c < dim; ++c)
-                {
-                  increment[c] += shape.value[v] * dv[v][c];
-                  grid_velocity[c] += shape.value[v] * v_new[v][c];
-                }
+            Tensor<1, dim>    increment, grid_velocity;
+            if (gimp != nullptr)
+              {
+                gimp->evaluate(cell->active_cell_index(),
+                               particle.get_location(),
+                               gimp_half_length(props[Props::mass]),
+                               gimp_weights);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int c = 0; c < dim; ++c)
+                    {
+                      const auto i = gimp_weights.dofs[k][c];
+                      grid_velocity[c] +=
+                        gimp_weights.value[k] * velocity_new(i);
+                      increment[c] += gimp_weights.value[k] *
+                                      (velocity_new(i) - velocity_old(i));
+                    }
+              }
+            else
+              {
+                shape.evaluate(particle.get_reference_location(), inverse_h);
+                for (unsigned int v = 0; v < n_vertices; ++v)
+                  for (unsigned int c = 0; c < dim; ++c)
+                    {
+                      increment[c] += shape.value[v] * dv[v][c];
+                      grid_velocity[c] += shape.value[v] * v_new[v][c];
+                    }
+              }
             // FLIP velocity and position in the new grid velocity (seed 1
             // eq. 16-17; seed 2 eq. 9).
             for (unsigned int c = 0; c < dim; ++c)
@@ -338,11 +383,25 @@ namespace impm
               map_gradients_to_deformed_cell<dim, n_vertices>(shape.gradient,
                                                               u_cell);
             Tensor<2, dim> velocity_gradient;
-            for (unsigned int v = 0; v < n_vertices; ++v)
-              for (unsigned int c = 0; c < dim; ++c)
-                for (unsigned int d = 0; d < dim; ++d)
-                  velocity_gradient[c][d] +=
-                    v_grid[v][c] * shape.gradient[v][d];
+            if (gimp != nullptr)
+              {
+                gimp->evaluate(cell->active_cell_index(),
+                               particle.get_location(),
+                               gimp_half_length(props[Props::mass]),
+                               gimp_weights);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int c = 0; c < dim; ++c)
+                    for (unsigned int d = 0; d < dim; ++d)
+                      velocity_gradient[c][d] +=
+                        grid_velocity(gimp_weights.dofs[k][c]) *
+                        gimp_weights.gradient[k][d];
+              }
+            else
+              for (unsigned int v = 0; v < n_vertices; ++v)
+                for (unsigned int c = 0; c < dim; ++c)
+                  for (unsigned int d = 0; d < dim; ++d)
+                    velocity_gradient[c][d] +=
+                      v_grid[v][c] * shape.gradient[v][d];
 
             // Rate form of the stress (eq. 27-28) and the volumetric strain.
             const SymmetricTensor<2, dim> strain_increment =

@@ -61,13 +61,13 @@ namespace impm
   IncompressibleMPM<dim>::parse_parameters(ParameterHandler &prm)
   {
     prm.enter_subsection("Incompressible");
-    pic_fraction     = prm.get_double("PIC fraction");
-    hourglass.alpha  = prm.get_double("Hourglass damping");
+    pic_fraction                 = prm.get_double("PIC fraction");
+    hourglass.alpha              = prm.get_double("Hourglass damping");
+    const std::string alpha_text = prm.get("Hourglass damping");
     prm.leave_subsection();
     const double alpha_max = 1. / (1u << dim);
     if (hourglass.alpha > alpha_max)
-      throw InputError("Incompressible/Hourglass damping = " +
-                       Utilities::to_string(hourglass.alpha) +
+      throw InputError("Incompressible/Hourglass damping = " + alpha_text +
                        " is not allowed: it must lie in [0, " +
                        Utilities::to_string(alpha_max) + "] in " +
                        std::to_string(dim) +
@@ -409,19 +409,42 @@ namespace impm
         for (auto &particle : points.handler.particles_in_cell(cell))
           {
             ArrayView<double> props = particle.get_properties();
-            shape.evaluate(particle.get_reference_location(), inverse_h);
-            Tensor<1, dim> v_grid, increment;
-            Tensor<2, dim> velocity_gradient;
-            for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-              for (unsigned int d = 0; d < dim; ++d)
-                {
-                  v_grid[d] += shape.value[vertex] * v_new[vertex][d];
-                  increment[d] += shape.value[vertex] * dv[vertex][d];
-                  if (viscous)
-                    for (unsigned int e = 0; e < dim; ++e)
-                      velocity_gradient[d][e] +=
-                        v_new[vertex][d] * shape.gradient[vertex][e];
-                }
+            Tensor<1, dim>    v_grid, increment;
+            Tensor<2, dim>    velocity_gradient;
+            if (mpm.gimp != nullptr)
+              {
+                mpm.gimp->evaluate(c,
+                                   particle.get_location(),
+                                   mpm.gimp_half_length(props[Props::mass]),
+                                   gimp_weights);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int d = 0; d < dim; ++d)
+                    {
+                      const auto   i = gimp_weights.dofs[k][d];
+                      const double v = mpm.velocity_new(i);
+                      v_grid[d] += gimp_weights.value[k] * v;
+                      increment[d] +=
+                        gimp_weights.value[k] * (v - mpm.velocity_old(i));
+                      if (viscous)
+                        for (unsigned int e = 0; e < dim; ++e)
+                          velocity_gradient[d][e] +=
+                            v * gimp_weights.gradient[k][e];
+                    }
+              }
+            else
+              {
+                shape.evaluate(particle.get_reference_location(), inverse_h);
+                for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+                  for (unsigned int d = 0; d < dim; ++d)
+                    {
+                      v_grid[d] += shape.value[vertex] * v_new[vertex][d];
+                      increment[d] += shape.value[vertex] * dv[vertex][d];
+                      if (viscous)
+                        for (unsigned int e = 0; e < dim; ++e)
+                          velocity_gradient[d][e] +=
+                            v_new[vertex][d] * shape.gradient[vertex][e];
+                    }
+              }
             // PIC/FLIP blend (eq. 54-55).
             for (unsigned int d = 0; d < dim; ++d)
               props[Props::velocity + d] =

@@ -33,9 +33,12 @@ namespace impm
     prm.declare_entry(
       "Interpolation",
       "MPM",
-      Patterns::Selection("MPM"),
+      Patterns::Selection("MPM|GIMP"),
       "Particle-grid interpolation: MPM = the standard point "
-      "(Dirac) characteristic function with Q1 shape functions.");
+      "(Dirac) characteristic function with Q1 shape functions; GIMP = "
+      "uGIMP (seed 1 eq. 8, 10), each point a box of half the initial "
+      "point spacing (Method = iMPM or WCMPM on a grid without Static "
+      "refinement: iGIMP and WCGIMP).");
     prm.declare_entry(
       "Particle file",
       "",
@@ -61,6 +64,7 @@ namespace impm
   {
     prm.enter_subsection("Material points");
     particles_per_cell = prm.get_integer("Particles per cell");
+    gimp               = prm.get("Interpolation") == "GIMP";
     particle_file      = prm.get("Particle file");
     if (!particle_file.empty() && particle_file[0] != '/')
       particle_file = input_directory + "/" + particle_file;

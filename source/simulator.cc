@@ -152,10 +152,31 @@ namespace impm
         acoustic.youngs_modulus = acoustic.lambda;
         material.density        = fluid.density;
       }
+    if (points.gimp)
+      {
+        if (!fluid_method)
+          throw InputError("Material points/Interpolation = GIMP needs "
+                           "Method = iMPM or WCMPM (iGIMP, WCGIMP), not " +
+                           method_name + ".");
+        if (grid.static_refinement_levels > 0)
+          throw InputError("Material points/Interpolation = GIMP needs a "
+                           "grid without hanging nodes: Grid/Static "
+                           "refinement/Levels must be 0, not " +
+                           std::to_string(grid.static_refinement_levels) +
+                           ".");
+        if (method == Method::WCMPM && time_stepping.fixed_time_step == 0 &&
+            time_stepping.formula != CriticalTimeStepFormula::original)
+          throw InputError("Material points/Interpolation = GIMP with Method "
+                           "= WCMPM takes Time stepping/Critical time step "
+                           "formula = original (the one- and two-cell "
+                           "formulas are for the standard MPM functions).");
+      }
     mpm = std::make_unique<ExplicitMPM<dim>>(
       grid, points, method == Method::WCMPM ? acoustic : material, gravity);
     if (method == Method::WCMPM)
       mpm->fluid = &fluid;
+    if (points.gimp)
+      mpm->gimp = &gimp;
     if (method == Method::iMPM)
       {
         impm = std::make_unique<IncompressibleMPM<dim>>(
@@ -171,6 +192,8 @@ namespace impm
     if (method == Method::explicit_mpm)
       return;
     cells.update(grid.get_triangulation());
+    if (points.gimp)
+      gimp.update(cells, grid);
     level_set.compute(cells, points);
     if (impm && impm->pressure_problem.pressure.size() != cells.n_cells())
       impm->pressure_problem.pressure.assign(cells.n_cells(), 0.);
@@ -266,8 +289,8 @@ namespace impm
   Simulator<dim>::write_output()
   {
     // Nodal fields for the grid output: the P2G of the present state.
-    mpm->particle_to_grid();
     update_cell_fields();
+    mpm->particle_to_grid();
     std::vector<double> row = {
       time,
       static_cast<double>(step),
@@ -379,6 +402,11 @@ namespace impm
               "the run has become unstable; lower the CFL number.");
           return dt;
         };
+        if (points.gimp) // the node lattice, rebuilt if the grid changed
+          {
+            cells.update(grid.get_triangulation());
+            gimp.update(cells, grid);
+          }
         try
           {
             if (impm)

@@ -6,10 +6,12 @@
 
 #include <impm/background_grid.h>
 #include <impm/critical_time_step.h>
+#include <impm/gimp.h>
 #include <impm/linear_elastic.h>
 #include <impm/material_points.h>
 #include <impm/newtonian_fluid.h>
 
+#include <cmath>
 #include <functional>
 
 namespace impm
@@ -125,6 +127,18 @@ namespace impm
     /// form.
     const NewtonianFluid<dim> *fluid = nullptr;
 
+    /// Interpolation = GIMP: when set, every transfer uses the uGIMP
+    /// weights (seed 1 eq. 8, 10) instead of the cell's Q1 functions.
+    const GIMPInterpolation<dim> *gimp = nullptr;
+
+    /// uGIMP's constant half-length of a point of mass @p m: half the edge
+    /// of its initial domain, (m / rho_0)^(1/dim) / 2.
+    double
+    gimp_half_length(const double m) const
+    {
+      return 0.5 * std::pow(m / material.density, 1. / dim);
+    }
+
     /// Delta t^{n-1/2}: the previous step's dt (0 before the first step).
     double previous_dt = 0;
 
@@ -144,6 +158,8 @@ namespace impm
     Vector velocity_stress;
 
   private:
+    mutable typename GIMPInterpolation<dim>::Weights gimp_weights;
+
     /// The moving-mesh step (seed 2 section 2.2): a Lagrangian FEM with the
     /// material points as quadrature points. The nodal velocity and
     /// displacement persist; the points' reference locations never change.

@@ -59,6 +59,8 @@ namespace impm
 
     Particles::ParticleHandler<dim> handler;
     unsigned int                    particles_per_cell = 2;
+    /// Interpolation = GIMP.
+    bool                            gimp = false;
     Functions::ParsedFunction<dim>  region;
     Functions::ParsedFunction<dim>  initial_velocity;
     std::string                     particle_file;

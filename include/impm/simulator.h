@@ -83,6 +83,7 @@ namespace impm
     CellTable<dim>                          cells;
     LevelSet<dim>                           level_set;
     std::unique_ptr<IncompressibleMPM<dim>> impm;
+    GIMPInterpolation<dim>                  gimp;
     /// WCMPM: the mean particle pressure per cell, for output.
     std::vector<double>                     cell_pressure;
     /// Steps limited by each TimeStepLimit (iMPM).
