@@ -242,7 +242,8 @@ namespace impm
     m_min = Utilities::MPI::min(m_min, state.grid.communicator);
     return {state.pressure_iterations,
             state.dt,
-            std::isfinite(m_min) ? m_min : 0.};
+            std::isfinite(m_min) ? m_min : 0.,
+            state.divergence_ratio};
   }
 
   template <int dim>

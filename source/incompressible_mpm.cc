@@ -516,6 +516,38 @@ namespace impm
         v.local_element(k) -= scale * gradient.local_element(k);
     grid.velocity_constraints.distribute(v);
     v.update_ghost_values();
+
+    // How far the nodal correction is from a projection: the divergence
+    // at the centres of the interior fluid cells before and after.
+    {
+      std::vector<double> &after = laplacian; // scratch
+      divergence_at_centres(v, after);
+      double before_2 = 0, after_2 = 0;
+      for (const unsigned int c : table.owned_cells)
+        {
+          if (level_set.type[c] != CellType::fluid)
+            continue;
+          bool interior = true;
+          for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+            if (f->neighbor >= 0 &&
+                level_set.type[f->neighbor] != CellType::fluid)
+              interior = false;
+          if (!interior)
+            continue;
+          before_2 += divergence[c] * divergence[c];
+          after_2 += after[c] * after[c];
+        }
+      before_2 = Utilities::MPI::sum(before_2, table.communicator);
+      after_2  = Utilities::MPI::sum(after_2, table.communicator);
+      if (before_2 > 0)
+        {
+          const double ratio    = std::sqrt(after_2 / before_2);
+          last_divergence_ratio = ratio;
+          divergence_ratio_max = std::max(divergence_ratio_max, ratio);
+          divergence_ratio_sum += ratio;
+          ++n_divergence_ratios;
+        }
+    }
     pressure_time += timer.wall_time();
 
     // 6-8: hourglass damping, extrapolation, G2P, sort.

@@ -234,7 +234,10 @@ namespace impm
                         &cell_pressure;
       }
     if (impm)
-      s.pressure_iterations = impm->pressure_problem.last_iterations;
+      {
+        s.pressure_iterations = impm->pressure_problem.last_iterations;
+        s.divergence_ratio    = impm->last_divergence_ratio;
+      }
     return s;
   }
 
@@ -512,7 +515,12 @@ namespace impm
                                << 100. * limit_counts[l] / n_steps << "%";
               first = false;
             }
-        pressure_summary << " of the steps.";
+        pressure_summary << " of the steps. Interior divergence after the "
+                            "correction / before: mean "
+                         << std::setprecision(3)
+                         << impm->divergence_ratio_sum /
+                              std::max(impm->n_divergence_ratios, 1u)
+                         << ", largest " << impm->divergence_ratio_max << ".";
       }
     if (root)
       {

@@ -116,7 +116,8 @@ namespace impm
   };
 
   /// `solver`: pressure_iterations (CG, last solve), critical_dt (the last
-  /// step's dt) and min_nodal_mass (smallest positive nodal mass).
+  /// step's dt), min_nodal_mass (smallest positive nodal mass) and, iMPM,
+  /// divergence_ratio (|div v^{n+1}| / |div v*| in the interior, last step).
   template <int dim>
   class SolverPostprocessor : public Postprocessor<dim>
   {
@@ -124,7 +125,10 @@ namespace impm
     std::vector<std::string>
     column_names() const override
     {
-      return {"pressure_iterations", "critical_dt", "min_nodal_mass"};
+      return {"pressure_iterations",
+              "critical_dt",
+              "min_nodal_mass",
+              "divergence_ratio"};
     }
     std::vector<double>
     values(const SimulationState<dim> &state) const override;

@@ -111,6 +111,14 @@ namespace impm
     HourglassDamping<dim>       hourglass;
     double                      pic_fraction = 0.03;
 
+    /// |div v^{n+1}| / |div v*| (L2 over the interior fluid cells, eq. 29
+    /// at the centres) per step: the nodal pressure gradient of eq. 44-51 is
+    /// not the adjoint of the cell-centred divergence, so the corrected
+    /// field is not exactly divergence free; largest and mean.
+    double       divergence_ratio_max = 0, divergence_ratio_sum = 0;
+    double       last_divergence_ratio = 0;
+    unsigned int n_divergence_ratios  = 0;
+
     /// Wall seconds per part of the step (this rank).
     double level_set_time = 0, pressure_time = 0, transfer_time = 0;
 

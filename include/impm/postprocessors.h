@@ -34,6 +34,9 @@ namespace impm
     /// CG iterations of the last pressure solve and the last time step.
     double pressure_iterations = 0;
     double dt                  = 0;
+    /// iMPM: |div v^{n+1}| / |div v*| over the interior fluid cells in
+    /// the last step (IncompressibleMPM).
+    double divergence_ratio = 0;
     /// The nodal masses of the last P2G (ghosted), or nullptr.
     const LinearAlgebra::distributed::Vector<double> *nodal_mass = nullptr;
   };
