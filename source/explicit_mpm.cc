@@ -172,10 +172,7 @@ namespace impm
             if (gimp != nullptr)
               {
                 // GIMP: straight into the nodal vectors (no hanging nodes).
-                gimp->evaluate(cell->active_cell_index(),
-                               particle.get_location(),
-                               gimp_half_length(m_p),
-                               gimp_weights);
+                evaluate_gimp(cell->active_cell_index(), particle);
                 for (unsigned int k = 0; k < gimp_weights.n; ++k)
                   for (unsigned int c = 0; c < dim; ++c)
                     {
@@ -311,10 +308,7 @@ namespace impm
             Tensor<1, dim>    increment, grid_velocity;
             if (gimp != nullptr)
               {
-                gimp->evaluate(cell->active_cell_index(),
-                               particle.get_location(),
-                               gimp_half_length(props[Props::mass]),
-                               gimp_weights);
+                evaluate_gimp(cell->active_cell_index(), particle);
                 for (unsigned int k = 0; k < gimp_weights.n; ++k)
                   for (unsigned int c = 0; c < dim; ++c)
                     {
@@ -385,10 +379,7 @@ namespace impm
             Tensor<2, dim> velocity_gradient;
             if (gimp != nullptr)
               {
-                gimp->evaluate(cell->active_cell_index(),
-                               particle.get_location(),
-                               gimp_half_length(props[Props::mass]),
-                               gimp_weights);
+                evaluate_gimp(cell->active_cell_index(), particle);
                 for (unsigned int k = 0; k < gimp_weights.n; ++k)
                   for (unsigned int c = 0; c < dim; ++c)
                     for (unsigned int d = 0; d < dim; ++d)

@@ -413,10 +413,7 @@ namespace impm
             Tensor<2, dim>    velocity_gradient;
             if (mpm.gimp != nullptr)
               {
-                mpm.gimp->evaluate(c,
-                                   particle.get_location(),
-                                   mpm.gimp_half_length(props[Props::mass]),
-                                   gimp_weights);
+                const auto &gimp_weights = mpm.evaluate_gimp(c, particle);
                 for (unsigned int k = 0; k < gimp_weights.n; ++k)
                   for (unsigned int d = 0; d < dim; ++d)
                     {

@@ -139,6 +139,20 @@ namespace impm
       return 0.5 * std::pow(m / material.density, 1. / dim);
     }
 
+    /// The GIMP weights of @p particle in cell @p c (of the CellTable
+    /// numbering, the active cell index); valid until the next call.
+    const typename GIMPInterpolation<dim>::Weights &
+    evaluate_gimp(const unsigned int                    c,
+                  const Particles::ParticleAccessor<dim> &particle) const
+    {
+      gimp->evaluate(c,
+                     particle.get_location(),
+                     gimp_half_length(
+                       particle.get_properties()[ParticleProperties<dim>::mass]),
+                     gimp_weights);
+      return gimp_weights;
+    }
+
     /// Delta t^{n-1/2}: the previous step's dt (0 before the first step).
     double previous_dt = 0;
 

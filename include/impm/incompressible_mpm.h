@@ -149,7 +149,6 @@ namespace impm
                         cell_dofs;
     unsigned int        dof_cache_generation = 0;
     std::vector<double> divergence, laplacian;
-    typename GIMPInterpolation<dim>::Weights gimp_weights;
     Vector              gradient, weight, fluid_node;
   };
 } // namespace impm
