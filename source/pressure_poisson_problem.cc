@@ -104,6 +104,23 @@ namespace impm
   }
 
   template <int dim>
+  void
+  PressurePoissonProblem<dim>::throw_not_converged(const int    n_cells,
+                                                   const unsigned int steps,
+                                                   const double residual,
+                                                   const double tolerance) const
+  {
+    std::ostringstream message;
+    message << "the pressure Poisson problem (" << n_cells
+            << " fluid cells) did not converge: CG reached " << steps
+            << " iterations (Pressure solver/Maximum iterations = "
+            << maximum_iterations << ") with the residual " << residual
+            << " above the tolerance " << tolerance
+            << "; raise the iterations or lower the time step.";
+    throw RunFailure(message.str());
+  }
+
+  template <int dim>
   unsigned int
   PressurePoissonProblem<dim>::solve(const CellTable<dim>      &table,
                                      const LevelSet<dim>       &level_set,
@@ -257,62 +274,90 @@ namespace impm
     assembly_time += timer.wall_time();
 
     timer.restart();
-    if (!same_cells || !reuse_preconditioner || !preconditioner)
-      {
-        if (use_amg)
-          {
-            auto amg = std::make_unique<TrilinosWrappers::PreconditionAMG>();
-            TrilinosWrappers::PreconditionAMG::AdditionalData data;
-            data.elliptic              = true;
-            data.higher_order_elements = false;
-            data.smoother_sweeps       = 2;
-            data.aggregation_threshold = 0.02;
-            amg->initialize(matrix, data);
-            preconditioner = std::move(amg);
-          }
-        else
-          {
-            auto jacobi =
-              std::make_unique<TrilinosWrappers::PreconditionJacobi>();
-            jacobi->initialize(matrix);
-            preconditioner = std::move(jacobi);
-          }
-        ++n_setups;
-      }
-    setup_time += timer.wall_time();
+    const auto set_up_preconditioner = [&]() {
+      Timer setup_timer;
+      if (use_amg)
+        {
+          auto amg = std::make_unique<TrilinosWrappers::PreconditionAMG>();
+          TrilinosWrappers::PreconditionAMG::AdditionalData data;
+          data.elliptic              = true;
+          data.higher_order_elements = false;
+          data.smoother_sweeps       = 2;
+          data.aggregation_threshold = 0.02;
+          amg->initialize(matrix, data);
+          preconditioner = std::move(amg);
+        }
+      else
+        {
+          auto jacobi = std::make_unique<TrilinosWrappers::PreconditionJacobi>();
+          jacobi->initialize(matrix);
+          preconditioner = std::move(jacobi);
+        }
+      ++n_setups;
+      setup_time += setup_timer.wall_time();
+    };
+    // A kept hierarchy is only as good as the matrix it was built from:
+    // the ghost-fluid diagonal T / theta changes while the fluid cells stay
+    // the same (benchmarks/pressure_solve found CG failing after a few
+    // steps). So a reused hierarchy gets a budget of 2 x + 10 the
+    // iterations of its own first solve; past it, or when the budget is
+    // exceeded, it is rebuilt and the solve repeated.
+    bool reused = same_cells && reuse_preconditioner && preconditioner &&
+                  !rebuild_next;
+    if (!reused)
+      set_up_preconditioner();
+    rebuild_next = false;
 
-    timer.restart();
-    const double rhs_norm = rhs.l2_norm();
+    const double rhs_norm   = rhs.l2_norm();
     unsigned int iterations = 0;
+    const auto   cg_solve   = [&](const unsigned int limit) {
+      SolverControl control(limit,
+                            relative_tolerance * rhs_norm,
+                            /*log_history=*/false,
+                            /*log_result=*/false);
+      SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
+      cg.solve(matrix, solution, rhs, *preconditioner);
+      return control.last_step();
+    };
+    Timer cg_timer;
     if (rhs_norm > 0)
       {
-        SolverControl control(maximum_iterations,
-                              relative_tolerance * rhs_norm,
-                              /*log_history=*/false,
-                              /*log_result=*/false);
-        SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
+        const TrilinosWrappers::MPI::Vector start = solution;
         try
           {
-            cg.solve(matrix, solution, rhs, *preconditioner);
+            iterations = cg_solve(
+              reused ? std::min(maximum_iterations,
+                                2 * iterations_after_setup + 10) :
+                       maximum_iterations);
           }
         catch (const SolverControl::NoConvergence &e)
           {
-            std::ostringstream message;
-            message << "the pressure Poisson problem (" << n_global
-                    << " fluid cells) did not converge: CG reached "
-                    << e.last_step << " iterations (Pressure solver/Maximum "
-                    << "iterations = " << maximum_iterations
-                    << ") with the residual " << e.last_residual
-                    << " above the tolerance "
-                    << relative_tolerance * rhs_norm
-                    << "; raise the iterations or lower the time step.";
-            throw RunFailure(message.str());
+            if (!reused)
+              throw_not_converged(n_global, e.last_step, e.last_residual,
+                                  relative_tolerance * rhs_norm);
+            cg_time += cg_timer.wall_time();
+            set_up_preconditioner();
+            cg_timer.restart();
+            solution = start;
+            reused   = false;
+            try
+              {
+                iterations = cg_solve(maximum_iterations);
+              }
+            catch (const SolverControl::NoConvergence &e2)
+              {
+                throw_not_converged(n_global, e2.last_step, e2.last_residual,
+                                    relative_tolerance * rhs_norm);
+              }
           }
-        iterations = control.last_step();
+        if (!reused)
+          iterations_after_setup = iterations;
+        else if (iterations > 1.5 * iterations_after_setup + 5)
+          rebuild_next = true;
       }
     else
       solution = 0;
-    cg_time += timer.wall_time();
+    cg_time += cg_timer.wall_time();
 
     for (const unsigned int c : table.owned_cells)
       if (global_index[c] >= 0)

@@ -41,7 +41,10 @@ namespace impm
    * The matrix is symmetric positive definite whenever every fluid region
    * touches air; it is solved by CG with Trilinos ML (AMG) or Jacobi. The
    * sparsity pattern, and with `Reuse preconditioner` the AMG hierarchy, are
-   * kept while the fluid cells stay the same.
+   * kept while the fluid cells stay the same and CG needs no more than
+   * 1.5 x + 5 the iterations of the hierarchy's first solve (the surface
+   * terms change the matrix even then); a reused hierarchy that exceeds
+   * 2 x + 10 is rebuilt at once and the solve repeated.
    */
   template <int dim>
   class PressurePoissonProblem
@@ -111,6 +114,17 @@ namespace impm
     unsigned int       last_iterations   = 0;
 
   private:
+    [[noreturn]] void
+    throw_not_converged(const int          n_cells,
+                        const unsigned int steps,
+                        const double       residual,
+                        const double       tolerance) const;
+
+    /// CG iterations of the first solve with the present hierarchy, and
+    /// whether the next solve must set it up again.
+    unsigned int iterations_after_setup = 0;
+    bool         rebuild_next           = false;
+
     std::vector<int>                         global_index;
     std::vector<int>                         previous_global_index;
     IndexSet                                 owned_rows;
