@@ -136,8 +136,10 @@ namespace impm
                                            const double   maximum,
                                            TimeStepLimit &limit) const
   {
-    using Props           = ParticleProperties<dim>;
-    const double g        = gravity.norm();
+    using Props = ParticleProperties<dim>;
+    // The acceleration: |g|, or the last step's largest, whichever is more
+    // (at a dam break's foot the pressure accelerates the water at ~2 g).
+    const double g = std::max(gravity.norm(), largest_acceleration);
     double       dt_adv   = std::numeric_limits<double>::infinity();
     double       h_min    = std::numeric_limits<double>::infinity();
     for (const auto &cell : grid.get_triangulation().active_cell_iterators())
@@ -381,6 +383,8 @@ namespace impm
     const double           chi        = pic_fraction;
     Q1Shape<dim>           shape;
 
+    double largest_increment = 0; // |sum N (v^{n+1} - v^n)|^2
+
     // Walls the points must not cross (the RK3 stages may overshoot by
     // round-off): every face but open and free ones.
     std::array<bool, 2 * dim> closed;
@@ -447,6 +451,8 @@ namespace impm
               props[Props::velocity + d] =
                 chi * v_grid[d] +
                 (1 - chi) * (props[Props::velocity + d] + increment[d]);
+            largest_increment =
+              std::max(largest_increment, increment.norm_square());
 
             // RK3-TVD in the (frozen) new grid velocity.
             const Point<dim> x0 = particle.get_location();
@@ -473,6 +479,11 @@ namespace impm
             write_symmetric_tensor(sigma, &props[Props::stress]);
           }
       }
+    // The largest acceleration of a point in this step, pressure included:
+    // the next step's advective limit uses it (at least |g|).
+    largest_acceleration =
+      std::sqrt(Utilities::MPI::max(largest_increment, table.communicator)) /
+      dt;
   }
 
   template <int dim>

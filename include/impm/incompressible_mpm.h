@@ -81,9 +81,10 @@ namespace impm
 
     /**
      * The largest step with CFL number @p cfl: the smaller of the advective
-     * limit (a point at speed v accelerating with |g| moves at most cfl
-     * cells: v dt + |g| dt^2 / 2 = cfl h, per cell with material) and cfl
-     * times the viscous limit; capped at @p maximum. @p limit says which.
+     * limit (a point at speed v accelerating with a moves at most cfl
+     * cells: v dt + a dt^2 / 2 = cfl h, per cell with material; a = the
+     * last step's largest point acceleration, at least |g|) and cfl times
+     * the viscous limit; capped at @p maximum. @p limit says which.
      */
     double
     stable_time_step(const double   cfl,
@@ -110,6 +111,10 @@ namespace impm
     PressurePoissonProblem<dim> pressure_problem;
     HourglassDamping<dim>       hourglass;
     double                      pic_fraction = 0.03;
+
+    /// The largest point acceleration |sum N (v^{n+1} - v^n)| / dt of the
+    /// last step (0 before the first).
+    double largest_acceleration = 0;
 
     /// |div v^{n+1}| / |div v*| (L2 over the interior fluid cells, eq. 29
     /// at the centres) per step: the nodal pressure gradient of eq. 44-51 is
