@@ -32,10 +32,15 @@ namespace impm
     godunov_update(std::array<std::pair<double, double>, dim> a_h,
                    const unsigned int                          n)
     {
-      std::sort(a_h.begin(), a_h.begin() + n);
+      if constexpr (dim == 1)
+        return a_h[0].first + a_h[0].second;
+      // Insertion sort of the (at most dim) pairs by value.
+      for (unsigned int i = 1; i < n && i < dim; ++i)
+        for (unsigned int j = i; j > 0 && a_h[j].first < a_h[j - 1].first; --j)
+          std::swap(a_h[j], a_h[j - 1]);
       double u = a_h[0].first + a_h[0].second;
       double s0 = 0, s1 = 0, s2 = 0; // sums of 1/h^2, a/h^2, a^2/h^2
-      for (unsigned int m = 0; m < n; ++m)
+      for (unsigned int m = 0; m < n && m < dim; ++m)
         {
           if (m > 0 && u <= a_h[m].first)
             break;

@@ -161,10 +161,12 @@ namespace
           {
             double value = rows.back()[c];
             if (where == "max" || where == "min") // over t > 0
-              for (const auto &row : rows)
-                if (row[0] > 0)
-                  value = where == "max" ? std::max(value, row[c]) :
-                                           std::min(value, row[c]);
+              {
+                for (const auto &row : rows)
+                  if (row[0] > 0)
+                    value = where == "max" ? std::max(value, row[c]) :
+                                             std::min(value, row[c]);
+              }
             else if (where == "at")
               {
                 double best = 1e300;
