@@ -184,17 +184,10 @@ namespace impm
   {
     exact_pressure.set_time(state.time);
     const auto &table = *state.cells;
-    const auto &type  = state.level_set->type;
     double      error = 0;
     for (const unsigned int c : table.owned_cells)
       {
-        if (type[c] != CellType::fluid)
-          continue;
-        bool next_to_air = false;
-        for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
-          if (f->neighbor >= 0 && type[f->neighbor] != CellType::fluid)
-            next_to_air = true;
-        if (next_to_air)
+        if (!state.level_set->interior_fluid(table, c))
           continue;
         const double exact = exact_pressure.value(table.centres[c]);
         if (exact != 0)

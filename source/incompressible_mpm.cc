@@ -533,14 +533,7 @@ namespace impm
       double before_2 = 0, after_2 = 0;
       for (const unsigned int c : table.owned_cells)
         {
-          if (level_set.type[c] != CellType::fluid)
-            continue;
-          bool interior = true;
-          for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
-            if (f->neighbor >= 0 &&
-                level_set.type[f->neighbor] != CellType::fluid)
-              interior = false;
-          if (!interior)
+          if (!level_set.interior_fluid(table, c))
             continue;
           before_2 += divergence[c] * divergence[c];
           after_2 += after[c] * after[c];

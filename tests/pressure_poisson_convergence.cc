@@ -74,26 +74,18 @@ namespace
     problem.relative_tolerance = 1e-13;
     problem.solve(table, level_set, rhs, 0.);
 
-    double all = 0, interior = 0, sum2 = 0, volume = 0;
+    double interior = 0, sum2 = 0, volume = 0;
     for (const unsigned int c : table.owned_cells)
       {
         if (level_set.type[c] != impm::CellType::fluid)
           continue;
         const double e = std::abs(problem.pressure[c] - exact(table.centres[c]));
-        all            = std::max(all, e);
         const double V = table.extents[c][0] * table.extents[c][1];
         sum2 += e * e * V;
         volume += V;
-        bool next_to_air = false;
-        for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
-          if (f->neighbor >= 0 &&
-              level_set.type[f->neighbor] != impm::CellType::fluid)
-            next_to_air = true;
-        if (!next_to_air)
+        if (level_set.interior_fluid(table, c))
           interior = std::max(interior, e);
       }
-    (void)all;
-    (void)interior;
     // The L2 norm over the fluid, and the largest error away from the
     // surface.
     return {std::sqrt(Utilities::MPI::sum(sum2, MPI_COMM_WORLD) /

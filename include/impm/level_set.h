@@ -48,6 +48,19 @@ namespace impm
     void
     compute(const CellTable<dim> &table, MaterialPoints<dim> &points);
 
+    /// True for a fluid cell none of whose face neighbours is air: the
+    /// cells "below the first" that the surface terms do not touch.
+    bool
+    interior_fluid(const CellTable<dim> &table, const unsigned int c) const
+    {
+      if (type[c] != CellType::fluid)
+        return false;
+      for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+        if (f->neighbor >= 0 && type[f->neighbor] != CellType::fluid)
+          return false;
+      return true;
+    }
+
     /// phi at the cell centres (owned and ghost cells; far cells hold
     /// +-far_value).
     std::vector<double>   phi;
