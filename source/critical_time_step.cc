@@ -322,8 +322,17 @@ namespace impm
   void
   CriticalTimeStep<dim>::update_cell_table(const Triangulation<dim> &tria) const
   {
-    if (cells.size() == tria.n_active_cells())
+    if (&tria != table_triangulation)
+      {
+        table_connection.disconnect();
+        table_triangulation = &tria;
+        table_connection =
+          tria.signals.any_change.connect([this]() { table_changed = true; });
+        table_changed = true;
+      }
+    if (!table_changed)
       return;
+    table_changed = false;
     const unsigned int n = tria.n_active_cells();
     cells.resize(n);
     cell_extents.resize(n);

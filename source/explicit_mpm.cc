@@ -4,6 +4,7 @@
 
 #include <impm/exceptions.h>
 #include <impm/explicit_mpm.h>
+#include <impm/phase_timer.h>
 #include <impm/particle_properties.h>
 #include <impm/shape_functions.h>
 
@@ -120,6 +121,7 @@ namespace impm
   ExplicitMPM<dim>::particle_to_grid(const bool forces,
                                      const bool collect_time_step_sums)
   {
+    PhaseTimer phase(timer, "P2G");
     const bool collect = collect_time_step_sums && time_step_sums != nullptr;
     using Props        = ParticleProperties<dim>;
     constexpr unsigned int n_vertices = Q1Shape<dim>::n;
@@ -263,6 +265,7 @@ namespace impm
   void
   ExplicitMPM<dim>::update_grid(const double dt, const double time)
   {
+    PhaseTimer phase(timer, "grid update");
     unsigned int n_bad = 0;
     for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
       {
@@ -314,6 +317,7 @@ namespace impm
   void
   ExplicitMPM<dim>::grid_to_particles(const double dt)
   {
+    PhaseTimer phase(timer, "G2P");
     using Props                       = ParticleProperties<dim>;
     constexpr unsigned int n_vertices = Q1Shape<dim>::n;
     const unsigned int     n_dofs     = grid.fe.n_dofs_per_cell();
@@ -377,6 +381,7 @@ namespace impm
   void
   ExplicitMPM<dim>::update_stress(const Vector &grid_velocity, const double dt)
   {
+    PhaseTimer phase(timer, "stress update");
     using Props                       = ParticleProperties<dim>;
     constexpr unsigned int n_vertices = Q1Shape<dim>::n;
     const unsigned int     n_dofs     = grid.fe.n_dofs_per_cell();
@@ -490,6 +495,7 @@ namespace impm
   void
   ExplicitMPM<dim>::grid_velocity_from_momentum()
   {
+    PhaseTimer phase(timer, "grid update");
     for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
       {
         const double m = mass.local_element(k);
@@ -554,6 +560,7 @@ namespace impm
           break;
       }
     previous_dt = dt;
+    PhaseTimer phase(timer, "sort");
     points.sort_into_cells(grid, time + dt);
     return dt;
   }

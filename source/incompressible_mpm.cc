@@ -4,6 +4,9 @@
 
 #include <impm/exceptions.h>
 #include <impm/incompressible_mpm.h>
+#include <impm/phase_timer.h>
+
+#include <optional>
 #include <impm/particle_properties.h>
 #include <impm/shape_functions.h>
 
@@ -142,6 +145,8 @@ namespace impm
   {
     update_dof_cache();
     Timer timer;
+    std::optional<PhaseTimer> phase;
+    phase.emplace(mpm.timer, "level set");
     if (!advected_surface || !surface_initialized)
       {
         // The particle-built surface (eq. 33-34); the advected one starts
@@ -153,8 +158,12 @@ namespace impm
             surface_initialized = true;
           }
       }
+    phase.reset();
     if (fluid.surface_tension > 0)
-      curvature.compute(table, level_set);
+      {
+        PhaseTimer curvature_phase(mpm.timer, "curvature");
+        curvature.compute(table, level_set);
+      }
     level_set_time += timer.wall_time();
   }
 
@@ -554,7 +563,11 @@ namespace impm
     // 1-2: P2G and v* (eq. 26).
     mpm.particle_to_grid(/*forces=*/true);
     mpm.mass.update_ghost_values();
-    const double dt = choose_time_step();
+    double dt = 0;
+    {
+      PhaseTimer phase(mpm.timer, "time step");
+      dt = choose_time_step();
+    }
     mpm.update_grid(dt, time);
     transfer_time += timer.wall_time();
 
@@ -563,13 +576,18 @@ namespace impm
 
     // 4: the pressure Poisson problem, laplacian p = (rho / dt) div v*.
     timer.restart();
+    std::optional<PhaseTimer> phase;
+    phase.emplace(mpm.timer, "pressure gradient");
     if (advected_surface) // fluid cells may have nodes without material
       extrapolate_velocity(false);
     divergence_at_centres(mpm.velocity_new, divergence);
     laplacian.resize(divergence.size());
     for (unsigned int c = 0; c < divergence.size(); ++c)
       laplacian[c] = fluid.density / dt * divergence[c];
+    phase.reset(); // the solve has its own phases
+    pressure_problem.timer_output = mpm.timer;
     pressure_problem.solve(table, level_set, laplacian);
+    phase.emplace(mpm.timer, "pressure gradient");
 
     // 5: v = v* - dt / rho grad p at the nodes with mass (eq. 25).
     nodal_pressure_gradient(gradient);
@@ -608,15 +626,28 @@ namespace impm
         }
     }
     pressure_time += timer.wall_time();
+    phase.reset();
 
     // 6-8: hourglass damping, extrapolation, G2P, sort.
     timer.restart();
-    hourglass.apply(grid, points, v);
-    extrapolate_velocity(true); // applies the velocity conditions
-    grid_to_particles(dt_taken);
-    points.sort_into_cells(grid, time + dt_taken);
+    {
+      PhaseTimer phase(mpm.timer, "hourglass damping");
+      hourglass.apply(grid, points, v);
+    }
+    {
+      PhaseTimer phase(mpm.timer, "G2P");
+      extrapolate_velocity(true); // applies the velocity conditions
+      grid_to_particles(dt_taken);
+    }
+    {
+      PhaseTimer phase(mpm.timer, "sort");
+      points.sort_into_cells(grid, time + dt_taken);
+    }
     if (advected_surface)
-      advect_free_surface(dt_taken);
+      {
+        PhaseTimer phase(mpm.timer, "advected level set");
+        advect_free_surface(dt_taken);
+      }
     transfer_time += timer.wall_time();
     mpm.previous_dt = dt_taken;
     return dt_taken;

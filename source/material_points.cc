@@ -100,14 +100,21 @@ namespace impm
   MaterialPoints<dim>::seed(const BackgroundGrid<dim> &grid,
                             const double               density)
   {
-    handler.initialize(grid.get_triangulation(),
-                       grid.mapping,
-                       Props::n_properties);
-    handler.signals.particle_lost.connect(
-      [this](const typename Particles::ParticleIterator<dim> &particle,
-             const typename Triangulation<dim>::active_cell_iterator &) {
-        lost_points.push_back({particle->get_id(), particle->get_location()});
-      });
+    if (!handler_initialized) // the first seeding
+      {
+        handler_initialized = true;
+        handler.initialize(grid.get_triangulation(),
+                           grid.mapping,
+                           Props::n_properties);
+        handler.signals.particle_lost.connect(
+          [this](const typename Particles::ParticleIterator<dim> &particle,
+                 const typename Triangulation<dim>::active_cell_iterator &) {
+            lost_points.push_back(
+              {particle->get_id(), particle->get_location()});
+          });
+      }
+    else // seeding again on a refined grid
+      handler.clear_particles();
 
     if (particle_file.empty())
       seed_regular(grid, density);

@@ -6,7 +6,10 @@
 #include <deal.II/lac/trilinos_sparsity_pattern.h>
 
 #include <impm/exceptions.h>
+#include <impm/phase_timer.h>
 #include <impm/pressure_poisson_problem.h>
+
+#include <optional>
 
 #include <algorithm>
 #include <sstream>
@@ -129,6 +132,8 @@ namespace impm
     const MPI_Comm     comm = table.communicator;
     const unsigned int n    = table.n_cells();
     Timer              timer;
+    std::optional<PhaseTimer> phase;
+    phase.emplace(timer_output, "assembly");
 
     // Number the fluid cells: owned ones contiguously per rank.
     global_index.assign(n, -1);
@@ -158,7 +163,9 @@ namespace impm
     const bool same_cells =
       !Utilities::MPI::logical_or(global_index != previous_global_index,
                                   comm) &&
-      matrix.m() == static_cast<unsigned int>(n_global);
+      matrix.m() == static_cast<unsigned int>(n_global) &&
+      table.generation == previous_generation;
+    previous_generation = table.generation;
     if (!same_cells)
       {
         owned_rows = IndexSet(n_global);
@@ -271,10 +278,12 @@ namespace impm
     rhs.compress(VectorOperation::insert);
     solution.compress(VectorOperation::insert);
     assembly_time += timer.wall_time();
+    phase.reset();
 
     timer.restart();
     const auto set_up_preconditioner = [&]() {
-      Timer setup_timer;
+      Timer      setup_timer;
+      PhaseTimer setup_phase(timer_output, "AMG set-up");
       if (use_amg)
         {
           auto amg = std::make_unique<TrilinosWrappers::PreconditionAMG>();
@@ -319,6 +328,7 @@ namespace impm
       return control.last_step();
     };
     Timer cg_timer;
+    phase.emplace(timer_output, "CG");
     if (rhs_norm > 0)
       {
         const TrilinosWrappers::MPI::Vector start = solution;
@@ -335,7 +345,9 @@ namespace impm
               throw_not_converged(n_global, e.last_step, e.last_residual,
                                   relative_tolerance * rhs_norm);
             cg_time += cg_timer.wall_time();
+            phase.reset();
             set_up_preconditioner();
+            phase.emplace(timer_output, "CG");
             cg_timer.restart();
             solution = start;
             reused   = false;
@@ -357,6 +369,7 @@ namespace impm
     else
       solution = 0;
     cg_time += cg_timer.wall_time();
+    phase.reset();
 
     for (const unsigned int c : table.owned_cells)
       if (global_index[c] >= 0)

@@ -86,6 +86,7 @@ namespace impm
     prm.leave_subsection();
 
     BackgroundGrid<dim>::declare_parameters(prm);
+    AdaptiveRefinement<dim>::declare_parameters(prm);
     LinearElastic<dim>::declare_parameters(prm);
     NewtonianFluid<dim>::declare_parameters(prm);
     IncompressibleMPM<dim>::declare_parameters(prm);
@@ -101,6 +102,12 @@ namespace impm
                             MPI_Comm           communicator,
                             std::ostream      &progress_stream)
       : grid(communicator)
+      , timer_stream(progress_stream,
+                     Utilities::MPI::this_mpi_process(communicator) == 0)
+      , timer(communicator,
+              timer_stream,
+              TimerOutput::never,
+              TimerOutput::wall_times)
       , communicator(communicator)
       , progress_stream(progress_stream)
   {
@@ -135,6 +142,7 @@ namespace impm
                        "not " + method_name + ".");
 
     grid.parse_parameters(prm);
+    adaptive.parse_parameters(prm);
     material.parse_parameters(prm);
     points.parse_parameters(prm, input_directory);
     time_stepping.parse_parameters(prm);
@@ -182,8 +190,33 @@ namespace impm
         }() +
         " needs Method = iMPM (the ghost-fluid surface pressure); WCMPM "
         "takes 0.");
+    if (adaptive.enabled)
+      {
+        const std::string why =
+          dim == 1 ?
+            "Dimension = 1 (a serial grid; use Static refinement)" :
+            (points.gimp ?
+               "Material points/Interpolation = GIMP (its node lattice "
+               "needs a grid without hanging nodes)" :
+               (time_stepping.scheme == "moving mesh" ?
+                  "Time stepping/Scheme = moving mesh (the grid moves with "
+                  "the points)" :
+                  (stability_analysis_mode ?
+                     "Mode = stability analysis" :
+                     (adaptive.criterion ==
+                          AdaptiveRefinement<dim>::Criterion::free_surface &&
+                        !fluid_method ?
+                      "Method = explicit (no free surface: use Criterion = "
+                      "material)" :
+                      ""))));
+        if (!why.empty())
+          throw InputError(
+            "Grid/Adaptive refinement/Enabled = true does not go with " + why +
+            ".");
+      }
     mpm = std::make_unique<ExplicitMPM<dim>>(
       grid, points, method == Method::WCMPM ? acoustic : material, gravity);
+    mpm->timer = &timer;
     if (method == Method::WCMPM)
       mpm->fluid = &fluid;
     if (points.gimp)
@@ -201,6 +234,12 @@ namespace impm
             "without hanging nodes (its WENO stencils are uniform): Grid/"
             "Static refinement/Levels must be 0, not " +
             std::to_string(grid.static_refinement_levels) + ".");
+        if (impm->advected_surface && adaptive.enabled)
+          throw InputError(
+            "Incompressible/Free surface = advected level set needs a grid "
+            "without hanging nodes (its WENO stencils are uniform): Grid/"
+            "Adaptive refinement/Enabled must be false.");
+        adaptive.transferred_fields.push_back(&impm->pressure_problem.pressure);
       }
   }
 
@@ -264,6 +303,71 @@ namespace impm
   }
 
   template <int dim>
+  double
+  Simulator<dim>::finest_cell_size() const
+  {
+    const unsigned int levels =
+      std::max(grid.static_refinement_levels,
+               adaptive.enabled ? adaptive.maximum_level : 0u);
+    return grid.cell_size / (1u << levels);
+  }
+
+  template <int dim>
+  void
+  Simulator<dim>::adapt_grid(const bool initial)
+  {
+    if constexpr (dim == 1)
+      {
+        (void)initial;
+        return;
+      }
+    const bool parallel = Utilities::MPI::n_mpi_processes(communicator) > 1;
+    if (!adaptive.enabled && !parallel)
+      return;
+    TimerOutput::Scope phase(timer, "refinement");
+    // At the set-up, one level per pass, each on points seeded anew.
+    const unsigned int passes = initial && adaptive.enabled ?
+                                  std::max(adaptive.maximum_level,
+                                           grid.static_refinement_levels) :
+                                  1;
+    for (unsigned int pass = 0; pass < passes; ++pass)
+      {
+        bool flagged = false;
+        if (adaptive.enabled)
+          {
+            cells.update(grid.get_triangulation());
+            if (adaptive.criterion ==
+                AdaptiveRefinement<dim>::Criterion::free_surface)
+              {
+                // The surface of the points where they are now.
+                if (impm)
+                  impm->update_free_surface();
+                else
+                  level_set.compute(cells, points);
+              }
+            flagged = adaptive.flag_cells(grid, cells, level_set, points);
+          }
+        // Repartition on its own only when the points are out of balance.
+        if (!flagged && !(parallel && adaptive.imbalance(points, communicator) >
+                                        (initial ? 1.0 : 1.1)))
+          break;
+        if (!flagged)
+          for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+            {
+              cell->clear_refine_flag();
+              cell->clear_coarsen_flag();
+            }
+        adaptive.execute(grid, points);
+        if (initial && flagged)
+          points.seed(grid, material.density);
+        else if (flagged)
+          adaptive.split_and_merge(grid, points, time);
+        mpm->reinit_nodal_fields();
+        update_cell_fields();
+      }
+  }
+
+  template <int dim>
   void
   Simulator<dim>::setup()
   {
@@ -272,8 +376,10 @@ namespace impm
     points.seed(grid, material.density);
     if (time_stepping.fixed_time_step == 0 && method != Method::iMPM)
       mpm->time_step_sums = &time_stepping;
+    adaptive.initialize(grid, points);
     mpm->reinit_nodal_fields();
     update_cell_fields();
+    adapt_grid(/*initial=*/true);
     postprocessors.initialize(state());
 
     // The output directory, created by rank 0; a failure stops every rank.
@@ -313,6 +419,10 @@ namespace impm
   void
   Simulator<dim>::write_output()
   {
+    TimerOutput::Scope phase(timer, "output");
+    // The module phases of the output are the output's.
+    TimerOutput *const module_timer = mpm->timer;
+    mpm->timer                      = nullptr;
     // Nodal fields for the grid output: the P2G of the present state.
     update_cell_fields();
     mpm->particle_to_grid();
@@ -333,6 +443,7 @@ namespace impm
         const auto s = state();
         writer->write(time, grid, points, *mpm, s.level_set, s.pressure);
       }
+    mpm->timer = module_timer;
   }
 
   template <int dim>
@@ -399,6 +510,7 @@ namespace impm
             }
           else
             {
+              TimerOutput::Scope phase(timer, "time step");
               step_size = time_stepping.time_step(
                 grid,
                 points,
@@ -409,8 +521,7 @@ namespace impm
                 step_size =
                   std::min(step_size,
                            time_stepping.cfl_number *
-                             fluid.viscous_time_step(grid.cell_size /
-                                                     (1u << grid.static_refinement_levels)));
+                             fluid.viscous_time_step(finest_cell_size()));
             }
           time_step_wall_time += wall_clock() - formula_start;
           dt = std::min(step_size, end_time - time);
@@ -465,7 +576,9 @@ namespace impm
           }
         time += dt;
         ++step;
-        particle_steps += n_particles;
+        particle_steps += points.handler.n_global_particles();
+        if (step % adaptive.interval == 0)
+          adapt_grid(/*initial=*/false);
 
         const bool output_now = time >= next_output - time_tolerance ||
                                 time >= end_time - time_tolerance;
@@ -573,6 +686,13 @@ namespace impm
                           << 100 * time_step_wall_time /
                                std::max(stepping_wall_time, 1e-300)
                           << "% of it in the critical time step";
+        if (adaptive.n_adaptations > 0)
+          progress_stream << ", grid adapted or repartitioned "
+                          << adaptive.n_adaptations << " times ("
+                          << adaptive.n_split << " points split, "
+                          << adaptive.n_merged << " merged away; "
+                          << grid.get_triangulation().n_global_active_cells()
+                          << " cells at the end)";
         if (points.n_removed() > 0)
           progress_stream << ", " << points.n_removed()
                           << " material points left through open boundaries";
@@ -580,6 +700,8 @@ namespace impm
         if (impm)
           progress_stream << pressure_summary.str() << std::endl;
       }
+    // Where the time went (collective: min, mean and max over the ranks).
+    timer.print_wall_time_statistics(communicator);
   }
 
   template class Simulator<1>;

@@ -9,6 +9,8 @@
 #include <impm/linear_elastic.h>
 #include <impm/material_points.h>
 
+#include <boost/signals2/connection.hpp>
+
 #include <array>
 #include <string>
 #include <vector>
@@ -59,6 +61,11 @@ namespace impm
   class CriticalTimeStep
   {
   public:
+    ~CriticalTimeStep()
+    {
+      table_connection.disconnect();
+    }
+
     static void
     declare_parameters(ParameterHandler &prm);
 
@@ -156,11 +163,11 @@ namespace impm
     mutable std::vector<Moments>                                moments;
     mutable std::vector<std::array<std::array<double, 2>, dim>> face_masses;
     /// Per active cell index: the active cell index of the pair neighbour
-    /// across each face, -1 where there is none; rebuilt when the number
-    /// of active cells changes.
+    /// across each face, -1 where there is none; rebuilt after any change
+    /// of the triangulation (adaptive refinement, repartitioning).
     mutable std::vector<std::array<int, 2 * dim>> neighbors;
-    /// Per active cell index, found once per grid (rebuilt when the number
-    /// of active cells changes): the iterator, its extents, ownership.
+    /// Per active cell index, found once per grid: the iterator, its
+    /// extents, ownership.
     mutable std::vector<typename Triangulation<dim>::active_cell_iterator>
                                                  cells;
     mutable std::vector<std::array<double, dim>> cell_extents;
@@ -170,7 +177,10 @@ namespace impm
     mutable std::vector<char>         is_touched;
 
     void
-                   update_cell_table(const Triangulation<dim> &tria) const;
+    update_cell_table(const Triangulation<dim> &tria) const;
+    mutable const Triangulation<dim>  *table_triangulation = nullptr;
+    mutable bool                       table_changed       = true;
+    mutable boost::signals2::connection table_connection;
     mutable double sums_wave_modulus = 0;
     mutable bool   sums_full_moments = true;
   };

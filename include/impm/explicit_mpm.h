@@ -1,5 +1,7 @@
 #pragma once
 
+#include <deal.II/base/timer.h>
+
 #include <deal.II/base/tensor.h>
 
 #include <deal.II/lac/la_parallel_vector.h>
@@ -132,6 +134,10 @@ namespace impm
     /// rho h^2 / (2 dim mu) assumes away (seed 2's small-mass problem, for
     /// viscosity).
     double viscosity = 0;
+
+    /// The run's per-phase timer (P2G, grid update, stress update, G2P,
+    /// sort); none when null.
+    TimerOutput *timer = nullptr;
 
     /// WCMPM: when set, update_stress gives sigma = -p(rho) I + 2 mu dev(D)
     /// from this fluid's equation of state instead of the elastic rate

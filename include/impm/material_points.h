@@ -38,7 +38,9 @@ namespace impm
     parse_parameters(ParameterHandler &prm, const std::string &input_directory);
 
     /// Seeds the points on @p grid (whose triangulation must exist) with
-    /// the given density. Throws InputError when no point is seeded.
+    /// the given density, replacing any seeded before (the adaptive
+    /// refinement of the set-up seeds again on the refined grid). Throws
+    /// InputError when no point is seeded.
     void
     seed(const BackgroundGrid<dim> &grid, const double density);
 
@@ -84,5 +86,6 @@ namespace impm
     std::string            region_expression;
     std::vector<LostPoint> lost_points;
     unsigned long long     n_removed_total = 0;
+    bool                   handler_initialized = false;
   };
 } // namespace impm

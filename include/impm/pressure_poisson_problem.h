@@ -1,5 +1,7 @@
 #pragma once
 
+#include <deal.II/base/timer.h>
+
 #include <deal.II/base/parameter_handler.h>
 
 #include <deal.II/lac/trilinos_precondition.h>
@@ -122,6 +124,8 @@ namespace impm
     unsigned long long total_iterations  = 0;
     unsigned long long total_fluid_cells = 0;
     unsigned int       n_solves          = 0;
+    /// The run's per-phase timer (assembly, AMG set-up, CG); none when null.
+    TimerOutput *timer_output = nullptr;
     unsigned int       n_setups          = 0;
     unsigned int       last_iterations   = 0;
 
@@ -139,6 +143,7 @@ namespace impm
 
     std::vector<int>                         global_index;
     std::vector<int>                         previous_global_index;
+    unsigned int                             previous_generation = 0;
     IndexSet                                 owned_rows;
     TrilinosWrappers::SparseMatrix           matrix;
     std::unique_ptr<TrilinosWrappers::PreconditionBase> preconditioner;

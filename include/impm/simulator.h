@@ -1,7 +1,11 @@
 #pragma once
 
+#include <deal.II/base/conditional_ostream.h>
 #include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/timer.h>
 #include <deal.II/base/tensor.h>
+
+#include <impm/adaptive_refinement.h>
 
 #include <impm/background_grid.h>
 #include <impm/cell_table.h>
@@ -89,6 +93,11 @@ namespace impm
     /// Steps limited by each TimeStepLimit (iMPM).
     std::array<unsigned long long, 5>       limit_counts{};
     std::unique_ptr<StatisticsFile>   statistics;
+    /// Declared after the points and cell fields it moves along.
+    AdaptiveRefinement<dim>           adaptive;
+    /// The wall time per phase of the run, printed at its end (rank 0).
+    ConditionalOStream                timer_stream;
+    TimerOutput                       timer;
 
     double             end_time = 1;
     std::string        output_directory;
@@ -109,6 +118,18 @@ namespace impm
     /// The free surface and cell pressure of the present state (fluids).
     void
     update_cell_fields();
+    /**
+     * Adapts the grid to the present state (when Grid/Adaptive refinement
+     * is enabled) and repartitions it (on more than one rank, when the
+     * points are out of balance or the grid changed), then rebuilds the
+     * nodal and cell fields. At the set-up (@p initial), the points are
+     * seeded again on the refined grid instead of being split.
+     */
+    void
+    adapt_grid(const bool initial);
+    /// The edge of the smallest cell the grid can have.
+    double
+    finest_cell_size() const;
     SimulationState<dim>
     state() const;
 
