@@ -1,6 +1,9 @@
 #include <deal.II/base/data_out_base.h>
+#include <deal.II/base/exceptions.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/utilities.h>
+
+#include <deal.II/grid/reference_cell.h>
 
 #include <deal.II/numerics/data_out.h>
 
@@ -208,33 +211,124 @@ namespace impm
                               });
       });
     }
+
+    /// Writes the patches of @p writer to DIRECTORY/BASE.h5 with parallel
+    /// HDF5 (one file for all ranks) and returns the XDMF entry of that
+    /// frame (valid on rank 0). HDF5 writes in place, so the file is
+    /// written under a temporary name that rank 0 renames once every rank
+    /// is done: a crash mid-write never leaves a partial BASE.h5.
+    template <int patch_dim, int spacedim>
+    XDMFEntry
+    write_hdf5_frame(const DataOutInterface<patch_dim, spacedim> &writer,
+                     const std::string                           &directory,
+                     const std::string                           &base,
+                     const double                                 time,
+                     MPI_Comm                                     comm)
+    {
+      // Duplicate vertices are kept: DataOut writes cell fields as the
+      // values at each cell's own vertices, and merging the vertices of
+      // neighbouring cells would keep only one cell's value there. This
+      // also makes the sizes independent of the partition.
+      DataOutBase::DataOutFilter filter(
+        DataOutBase::DataOutFilterFlags(/*filter_duplicate_vertices*/ false,
+                                        /*xdmf_hdf5_output*/ true));
+      writer.write_filtered_data(filter);
+
+      const std::string name      = base + ".h5";
+      const std::string path      = directory + "/" + name;
+      const std::string temporary = path + ".tmp";
+      collective_write(comm, [&]() {
+        try
+          {
+            writer.write_hdf5_parallel(filter, temporary, comm);
+          }
+        catch (const ExceptionBase &)
+          {
+            // deal.II's AssertThrow on an HDF5 status; HDF5 has printed its
+            // error stack to stderr.
+            throw OutputError("HDF5 could not write " + temporary);
+          }
+      });
+      collective_write(comm, [&]() {
+        if (Utilities::MPI::this_mpi_process(comm) == 0 &&
+            std::rename(temporary.c_str(), path.c_str()) != 0)
+          throw OutputError("cannot rename " + temporary + " to " + path);
+      });
+      // The XDMF file refers to the final name, relative to its own folder.
+      return writer.create_xdmf_entry(filter, name, time, comm);
+    }
+
+    /// The time-series record of the frames in @p entries, as
+    /// DataOutInterface::write_xdmf_file writes it. That function takes the
+    /// cell kind from the first local patch, which rank 0 need not have (no
+    /// material point in its part of the domain), and it writes in place;
+    /// here rank 0 writes the file whole or not at all.
+    void
+    write_xdmf_record(const std::string            &path,
+                      const std::vector<XDMFEntry> &entries,
+                      const ReferenceCell          &cell,
+                      MPI_Comm                      comm)
+    {
+      collective_write(comm, [&]() {
+        if (Utilities::MPI::this_mpi_process(comm) != 0)
+          return;
+        write_file_atomically(path, [&](std::ostream &out) {
+          out << "<?xml version=\"1.0\" ?>\n"
+              << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+              << "<Xdmf Version=\"2.0\">\n"
+              << "  <Domain>\n"
+              << "    <Grid Name=\"CellTime\" GridType=\"Collection\" "
+                 "CollectionType=\"Temporal\">\n";
+          for (const auto &entry : entries)
+            out << entry.get_xdmf_content(3, cell);
+          out << "    </Grid>\n"
+              << "  </Domain>\n"
+              << "</Xdmf>\n";
+        });
+      });
+    }
   } // namespace
 
   template <int dim>
-  OutputWriter<dim>::OutputWriter(const std::string &directory, MPI_Comm comm)
+  OutputWriter<dim>::OutputWriter(const std::string &directory,
+                                  MPI_Comm           comm,
+                                  const std::string &format)
       : directory(directory)
       , communicator(comm)
-  {}
-
-  template <int dim>
-  void
-  OutputWriter<dim>::write_particles(const std::string         &base,
-                                     const MaterialPoints<dim> &points) const
+      , format(format)
   {
-    ParticlePatches<dim> patches(points,
-                                 Utilities::MPI::this_mpi_process(
-                                   communicator));
-    patches.set_flags(fast_vtk_flags());
-    write_pieces_and_record(directory, base, communicator, patches);
+    AssertThrow(format == "vtu" || format == "hdf5",
+                ExcMessage("unknown output format " + format));
   }
 
   template <int dim>
   void
-  OutputWriter<dim>::write_grid(const std::string         &base,
+  OutputWriter<dim>::write_particles(const double               time,
+                                     const std::string         &base,
+                                     const MaterialPoints<dim> &points)
+  {
+    ParticlePatches<dim> patches(points,
+                                 Utilities::MPI::this_mpi_process(
+                                   communicator));
+    if (format == "hdf5")
+      {
+        particle_entries.push_back(
+          write_hdf5_frame(patches, directory, base, time, communicator));
+        return;
+      }
+    patches.set_flags(fast_vtk_flags());
+    write_pieces_and_record(directory, base, communicator, patches);
+    particle_records.emplace_back(time, base + ".pvtu");
+  }
+
+  template <int dim>
+  void
+  OutputWriter<dim>::write_grid(const double               time,
+                                const std::string         &base,
                                 const BackgroundGrid<dim> &grid,
                                 const ExplicitMPM<dim>    &mpm,
                                 const LevelSet<dim>       *level_set,
-                                const std::vector<double> *pressure) const
+                                const std::vector<double> *pressure)
   {
     DataOut<dim> data_out;
     data_out.attach_dof_handler(grid.dof_handler);
@@ -286,8 +380,15 @@ namespace impm
                                  DataOut<dim>::type_cell_data);
       }
     data_out.build_patches(grid.mapping);
+    if (format == "hdf5")
+      {
+        grid_entries.push_back(
+          write_hdf5_frame(data_out, directory, base, time, communicator));
+        return;
+      }
     data_out.set_flags(fast_vtk_flags());
     write_pieces_and_record(directory, base, communicator, data_out);
+    grid_records.emplace_back(time, base + ".pvtu");
   }
 
   template <int dim>
@@ -300,10 +401,21 @@ namespace impm
                            const std::vector<double> *pressure)
   {
     const std::string number = Utilities::int_to_string(counter++, 5);
-    write_particles("particles_" + number, points);
-    write_grid("grid_" + number, grid, mpm, level_set, pressure);
-    particle_records.emplace_back(time, "particles_" + number + ".pvtu");
-    grid_records.emplace_back(time, "grid_" + number + ".pvtu");
+    write_particles(time, "particles_" + number, points);
+    write_grid(time, "grid_" + number, grid, mpm, level_set, pressure);
+    if (format == "hdf5")
+      {
+        // Rewritten at every output, so the record lists all frames so far.
+        write_xdmf_record(directory + "/particles.xdmf",
+                          particle_entries,
+                          ReferenceCells::Vertex,
+                          communicator);
+        write_xdmf_record(directory + "/grid.xdmf",
+                          grid_entries,
+                          ReferenceCells::get_hypercube<dim>(),
+                          communicator);
+        return;
+      }
     collective_write(communicator, [&]() {
       if (Utilities::MPI::this_mpi_process(communicator) != 0)
         return;

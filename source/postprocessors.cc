@@ -210,9 +210,11 @@ namespace impm
     prm.declare_entry(
       "Output format",
       "vtu",
-      Patterns::Selection("vtu|none"),
+      Patterns::Selection("vtu|hdf5|none"),
       "vtu: particles_NNNNN.pvtu and grid_NNNNN.pvtu with particles.pvd and "
-      "grid.pvd for ParaView; none: only statistics.csv.");
+      "grid.pvd for ParaView; hdf5: particles_NNNNN.h5 and grid_NNNNN.h5 "
+      "(parallel HDF5, one file for all ranks) with particles.xdmf and "
+      "grid.xdmf for ParaView (Xdmf reader); none: only statistics.csv.");
     prm.declare_entry(
       "List of postprocessors",
       "",

@@ -303,9 +303,10 @@ namespace impm
       std::make_unique<StatisticsFile>(output_directory + "/statistics.csv",
                                        columns,
                                        communicator);
-    if (postprocessors.output_format == "vtu")
-      writer =
-        std::make_unique<OutputWriter<dim>>(output_directory, communicator);
+    if (postprocessors.output_format != "none")
+      writer = std::make_unique<OutputWriter<dim>>(output_directory,
+                                                   communicator,
+                                                   postprocessors.output_format);
     is_set_up = true;
   }
 

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <deal.II/base/data_out_base.h>
+
 #include <impm/background_grid.h>
 #include <impm/explicit_mpm.h>
 #include <impm/level_set.h>
@@ -55,15 +57,24 @@ namespace impm
   };
 
   /**
-   * VTU/PVTU output of the material points and the grid, with the PVD
-   * time-series records ParaView opens. Every file is written whole or not
-   * at all; a failure on any rank is an OutputError on all.
+   * Output of the material points and the grid for ParaView, in one of two
+   * formats (Postprocess/Output format):
+   * - vtu: particles_NNNNN.pvtu / grid_NNNNN.pvtu (one .vtu piece per rank)
+   *   with the PVD time-series records particles.pvd / grid.pvd;
+   * - hdf5: particles_NNNNN.h5 / grid_NNNNN.h5 (one file for all ranks,
+   *   written with parallel HDF5) with the XDMF time-series records
+   *   particles.xdmf / grid.xdmf.
+   * Every file is written whole or not at all; a failure on any rank is an
+   * OutputError on all.
    */
   template <int dim>
   class OutputWriter
   {
   public:
-    OutputWriter(const std::string &directory, MPI_Comm comm);
+    /// @p format is "vtu" or "hdf5".
+    OutputWriter(const std::string &directory,
+                 MPI_Comm           comm,
+                 const std::string &format = "vtu");
 
     /// Fluids also pass the level set and the cell pressure, written as
     /// the grid's cell fields pressure, level_set and cell_type.
@@ -77,18 +88,25 @@ namespace impm
 
   private:
     void
-    write_particles(const std::string         &base,
-                    const MaterialPoints<dim> &points) const;
+    write_particles(const double               time,
+                    const std::string         &base,
+                    const MaterialPoints<dim> &points);
     void
-    write_grid(const std::string         &base,
+    write_grid(const double               time,
+               const std::string         &base,
                const BackgroundGrid<dim> &grid,
                const ExplicitMPM<dim>    &mpm,
                const LevelSet<dim>       *level_set,
-               const std::vector<double> *pressure) const;
+               const std::vector<double> *pressure);
 
     std::string                                 directory;
     MPI_Comm                                    communicator;
+    std::string                                 format;
     unsigned int                                counter = 0;
     std::vector<std::pair<double, std::string>> particle_records, grid_records;
+    /// The frames so far of particles.xdmf and grid.xdmf (hdf5 format),
+    /// valid on rank 0 only (as DataOutInterface::create_xdmf_entry makes
+    /// them).
+    std::vector<XDMFEntry> particle_entries, grid_entries;
   };
 } // namespace impm

@@ -8,15 +8,23 @@
 //     "mantissa e<exponent>" so that numdiff's tolerance acts relative to the
 //     value; values below 1e-10 of their column's largest magnitude are 0
 //     (round-off of quantities that are zero, e.g. a momentum at rest).
+//   - for each line `# command: COMMAND` of the parameter file, the command
+//     run by the shell after the run (on rank 0, in the folder the runner
+//     runs in, where run/ is), with
+//     its output (stdout and stderr) and exit status: checks of files the
+//     runner does not read itself, e.g. `h5dump -H run/grid_00000.h5`.
 // It always returns 0: the expected exit status is part of the output.
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/utilities.h>
 
 #include <impm/application.h>
 
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -183,6 +191,37 @@ namespace
             << '\n';
       }
   }
+
+  // The lines `# command: COMMAND` of the parameter file, each run by the
+  // shell; prints the command, what it wrote to stdout and stderr, and its
+  // exit status, so that a missing file or tool changes the output.
+  void
+  print_commands(const std::string &prm_file, std::ostream &out)
+  {
+    std::ifstream prm(prm_file);
+    for (std::string line; std::getline(prm, line);)
+      {
+        const std::string tag = "# command:";
+        if (line.rfind(tag, 0) != 0)
+          continue;
+        const std::string command = dealii::Utilities::trim(
+          line.substr(tag.size()));
+        const std::string captured = "command_output";
+        const int         status =
+          std::system(("(" + command + ") > " + captured + " 2>&1").c_str());
+        out << "command: " << command << '\n';
+        // Read whole first: streaming an empty file would set failbit on out.
+        std::ifstream      result(captured);
+        std::ostringstream text;
+        text << result.rdbuf();
+        out << text.str();
+        if (!text.str().empty() && text.str().back() != '\n')
+          out << '\n';
+        out << "command exit status: "
+            << (WIFEXITED(status) ? WEXITSTATUS(status) : -1) << '\n';
+        std::filesystem::remove(captured);
+      }
+  }
 } // namespace
 
 int
@@ -236,5 +275,6 @@ main(int argc, char **argv)
   print_checks(prm_file, out);
   for (const char *name : {"statistics.csv", "stability.csv"})
     print_csv(name, out, unprinted_columns(prm_file));
+  print_commands(prm_file, out);
   return 0;
 }
