@@ -2,7 +2,6 @@
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/utilities.h>
-
 #include <deal.II/grid/reference_cell.h>
 
 #include <deal.II/numerics/data_out.h>
@@ -11,9 +10,11 @@
 #include <impm/output_writer.h>
 #include <impm/particle_properties.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 
 namespace impm
 {
@@ -216,7 +217,9 @@ namespace impm
     /// HDF5 (one file for all ranks) and returns the XDMF entry of that
     /// frame (valid on rank 0). HDF5 writes in place, so the file is
     /// written under a temporary name that rank 0 renames once every rank
-    /// is done: a crash mid-write never leaves a partial BASE.h5.
+    /// is done: a crash mid-write never leaves a partial BASE.h5. A frame
+    /// without any patch (no material point left) has no file, and its
+    /// entry is invalid, which XDMFEntry::get_xdmf_content skips.
     template <int patch_dim, int spacedim>
     XDMFEntry
     write_hdf5_frame(const DataOutInterface<patch_dim, spacedim> &writer,
@@ -234,28 +237,77 @@ namespace impm
                                         /*xdmf_hdf5_output*/ true));
       writer.write_filtered_data(filter);
 
+      // deal.II 9.4 hands HDF5 a null buffer on a rank without nodes, where
+      // H5Dwrite fails on that rank alone and the others wait forever in
+      // the collective calls; so only the ranks with nodes write.
+      const bool         has_nodes = filter.n_nodes() > 0;
+      const unsigned int rank      = Utilities::MPI::this_mpi_process(comm);
+      if (Utilities::MPI::sum(has_nodes ? 1U : 0U, comm) == 0)
+        return XDMFEntry();
+      MPI_Comm writers = MPI_COMM_NULL;
+      MPI_Comm_split(comm, has_nodes ? 0 : MPI_UNDEFINED, rank, &writers);
+
       const std::string name      = base + ".h5";
       const std::string path      = directory + "/" + name;
       const std::string temporary = path + ".tmp";
+      try
+        {
+          collective_write(comm, [&]() {
+            if (!has_nodes)
+              return;
+            try
+              {
+                writer.write_hdf5_parallel(filter, temporary, writers);
+              }
+            catch (const ExceptionBase &e)
+              {
+                // deal.II's AssertThrow on an HDF5 status (HDF5 has printed
+                // its error stack to stderr). The first sentence says what
+                // failed; the rest of ExcIO's text is generic advice.
+                std::ostringstream info;
+                e.print_info(info);
+                std::string reason = Utilities::trim(info.str());
+                reason = reason.substr(0, reason.find_first_of(".\n"));
+                throw OutputError("HDF5 could not write " + temporary + ": " +
+                                  reason);
+              }
+          });
+        }
+      catch (...)
+        {
+          if (writers != MPI_COMM_NULL)
+            MPI_Comm_free(&writers);
+          throw;
+        }
+      if (writers != MPI_COMM_NULL)
+        MPI_Comm_free(&writers);
+
       collective_write(comm, [&]() {
-        try
-          {
-            writer.write_hdf5_parallel(filter, temporary, comm);
-          }
-        catch (const ExceptionBase &)
-          {
-            // deal.II's AssertThrow on an HDF5 status; HDF5 has printed its
-            // error stack to stderr.
-            throw OutputError("HDF5 could not write " + temporary);
-          }
-      });
-      collective_write(comm, [&]() {
-        if (Utilities::MPI::this_mpi_process(comm) == 0 &&
-            std::rename(temporary.c_str(), path.c_str()) != 0)
+        if (rank == 0 && std::rename(temporary.c_str(), path.c_str()) != 0)
           throw OutputError("cannot rename " + temporary + " to " + path);
       });
-      // The XDMF file refers to the final name, relative to its own folder.
-      return writer.create_xdmf_entry(filter, name, time, comm);
+
+      // The entry that DataOutInterface::create_xdmf_entry would make, but
+      // that one takes the field names from rank 0's own patches and its
+      // cell count is wrong on a rank without patches. The XDMF file refers
+      // to the final name, relative to its own folder.
+      const std::uint64_t n_nodes =
+        Utilities::MPI::sum<std::uint64_t>(filter.n_nodes(), comm);
+      const std::uint64_t n_cells =
+        Utilities::MPI::sum<std::uint64_t>(has_nodes ? filter.n_cells() : 0,
+                                           comm);
+      std::vector<std::pair<std::string, unsigned int>> fields;
+      for (unsigned int i = 0; has_nodes && i < filter.n_data_sets(); ++i)
+        fields.emplace_back(filter.get_data_set_name(i),
+                            filter.get_data_set_dim(i));
+      const unsigned int n_ranks = Utilities::MPI::n_mpi_processes(comm);
+      const unsigned int first_rank =
+        Utilities::MPI::min(has_nodes ? rank : n_ranks, comm);
+      fields = Utilities::MPI::broadcast(comm, fields, first_rank);
+      XDMFEntry entry(name, name, time, n_nodes, n_cells, patch_dim, spacedim);
+      for (const auto &[field, components] : fields)
+        entry.add_attribute(field, components);
+      return entry;
     }
 
     /// The time-series record of the frames in @p entries, as
@@ -264,10 +316,10 @@ namespace impm
     /// material point in its part of the domain), and it writes in place;
     /// here rank 0 writes the file whole or not at all.
     void
-    write_xdmf_record(const std::string            &path,
-                      const std::vector<XDMFEntry> &entries,
-                      const ReferenceCell          &cell,
-                      MPI_Comm                      comm)
+    write_xdmf_record(const std::string                               &path,
+                      const std::vector<std::pair<double, XDMFEntry>> &entries,
+                      const ReferenceCell                             &cell,
+                      MPI_Comm                                         comm)
     {
       collective_write(comm, [&]() {
         if (Utilities::MPI::this_mpi_process(comm) != 0)
@@ -279,8 +331,25 @@ namespace impm
               << "  <Domain>\n"
               << "    <Grid Name=\"CellTime\" GridType=\"Collection\" "
                  "CollectionType=\"Temporal\">\n";
-          for (const auto &entry : entries)
-            out << entry.get_xdmf_content(3, cell);
+          for (const auto &[time, entry] : entries)
+            {
+              // XDMFEntry prints the time with 6 digits, which would merge
+              // frames of a long run with a short output interval; this
+              // writes it with the 12 of statistics.csv.
+              std::string       content = entry.get_xdmf_content(3, cell);
+              const std::string tag     = "<Time Value=\"";
+              const auto        begin   = content.find(tag);
+              if (begin != std::string::npos)
+                {
+                  const auto end = content.find('"', begin + tag.size());
+                  std::ostringstream value;
+                  value << std::setprecision(12) << time;
+                  content.replace(begin + tag.size(),
+                                  end - begin - tag.size(),
+                                  value.str());
+                }
+              out << content;
+            }
           out << "    </Grid>\n"
               << "  </Domain>\n"
               << "</Xdmf>\n";
@@ -312,7 +381,8 @@ namespace impm
                                    communicator));
     if (format == "hdf5")
       {
-        particle_entries.push_back(
+        particle_entries.emplace_back(
+          time,
           write_hdf5_frame(patches, directory, base, time, communicator));
         return;
       }
@@ -382,7 +452,8 @@ namespace impm
     data_out.build_patches(grid.mapping);
     if (format == "hdf5")
       {
-        grid_entries.push_back(
+        grid_entries.emplace_back(
+          time,
           write_hdf5_frame(data_out, directory, base, time, communicator));
         return;
       }

@@ -251,6 +251,11 @@ namespace impm
         "Postprocess/Output interval = " + prm.get("Output interval") +
         " is not allowed: it must be > 0.");
     output_format = prm.get("Output format");
+    // deal.II 9.4's HDF5 writer refuses points in one space dimension.
+    if (dim == 1 && output_format == "hdf5")
+      throw InputError("Postprocess/Output format = hdf5 is not available "
+                       "with Dimension = 1 (deal.II writes HDF5 only for 2 "
+                       "or 3 space dimensions): use vtu.");
     postprocessors.clear();
     for (const std::string &name :
          Utilities::split_string_list(prm.get("List of postprocessors")))

@@ -304,9 +304,10 @@ namespace impm
                                        columns,
                                        communicator);
     if (postprocessors.output_format != "none")
-      writer = std::make_unique<OutputWriter<dim>>(output_directory,
-                                                   communicator,
-                                                   postprocessors.output_format);
+      writer =
+        std::make_unique<OutputWriter<dim>>(output_directory,
+                                            communicator,
+                                            postprocessors.output_format);
     is_set_up = true;
   }
 

@@ -104,9 +104,8 @@ namespace impm
     std::string                                 format;
     unsigned int                                counter = 0;
     std::vector<std::pair<double, std::string>> particle_records, grid_records;
-    /// The frames so far of particles.xdmf and grid.xdmf (hdf5 format),
-    /// valid on rank 0 only (as DataOutInterface::create_xdmf_entry makes
-    /// them).
-    std::vector<XDMFEntry> particle_entries, grid_entries;
+    /// The frames so far (time, entry) of particles.xdmf and grid.xdmf
+    /// (hdf5 format).
+    std::vector<std::pair<double, XDMFEntry>> particle_entries, grid_entries;
   };
 } // namespace impm

@@ -19,8 +19,6 @@
 
 #include <impm/application.h>
 
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -29,6 +27,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <sys/wait.h>
 
 namespace
 {
@@ -204,8 +203,8 @@ namespace
         const std::string tag = "# command:";
         if (line.rfind(tag, 0) != 0)
           continue;
-        const std::string command = dealii::Utilities::trim(
-          line.substr(tag.size()));
+        const std::string command =
+          dealii::Utilities::trim(line.substr(tag.size()));
         const std::string captured = "command_output";
         const int         status =
           std::system(("(" + command + ") > " + captured + " 2>&1").c_str());
