@@ -181,7 +181,7 @@ namespace impm
 
   template <int dim>
   void
-  BackgroundGrid<dim>::create_triangulation()
+  BackgroundGrid<dim>::create_triangulation(const bool refine)
   {
     if constexpr (dim == 1)
       {
@@ -207,7 +207,8 @@ namespace impm
                                               upper_corner,
                                               /*colorize=*/true);
 
-    for (unsigned int level = 0; level < static_refinement_levels; ++level)
+    for (unsigned int level = 0; refine && level < static_refinement_levels;
+         ++level)
       {
         bool any = false;
         for (const auto &cell : triangulation->active_cell_iterators())

@@ -97,8 +97,7 @@ namespace impm
 
   template <int dim>
   void
-  MaterialPoints<dim>::seed(const BackgroundGrid<dim> &grid,
-                            const double               density)
+  MaterialPoints<dim>::initialize(const BackgroundGrid<dim> &grid)
   {
     handler.initialize(grid.get_triangulation(),
                        grid.mapping,
@@ -108,6 +107,14 @@ namespace impm
              const typename Triangulation<dim>::active_cell_iterator &) {
         lost_points.push_back({particle->get_id(), particle->get_location()});
       });
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::seed(const BackgroundGrid<dim> &grid,
+                            const double               density)
+  {
+    initialize(grid);
 
     if (particle_file.empty())
       seed_regular(grid, density);

@@ -69,6 +69,19 @@ namespace impm
   StatisticsFile::add_row(const std::vector<double> &values)
   {
     table.push_back(values);
+    write();
+  }
+
+  void
+  StatisticsFile::set_rows(const std::vector<std::vector<double>> &rows)
+  {
+    table = rows;
+    write();
+  }
+
+  void
+  StatisticsFile::write() const
+  {
     collective_write(communicator, [&]() {
       if (Utilities::MPI::this_mpi_process(communicator) != 0)
         return;

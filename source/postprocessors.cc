@@ -7,6 +7,7 @@
 #include <impm/postprocessors.h>
 
 #include <limits>
+#include <sstream>
 
 namespace impm
 {
@@ -98,6 +99,33 @@ namespace impm
         names.push_back("displacement_" + std::to_string(i) + "_" +
                         axis_names[d]);
     return names;
+  }
+
+  template <int dim>
+  std::string
+  PointDisplacementPostprocessor<dim>::save_state() const
+  {
+    std::string text;
+    for (const auto id : tracked_ids)
+      text += (text.empty() ? "" : " ") + std::to_string(id);
+    return text;
+  }
+
+  template <int dim>
+  void
+  PointDisplacementPostprocessor<dim>::load_state(const std::string &text)
+  {
+    std::istringstream    in(text);
+    types::particle_index id;
+    tracked_ids.clear();
+    while (in >> id)
+      tracked_ids.push_back(id);
+    if (tracked_ids.size() != requested.size())
+      throw InputError("the checkpoint tracks " +
+                       std::to_string(tracked_ids.size()) +
+                       " points for Postprocess/Point displacement/Points, "
+                       "this run gives " + std::to_string(requested.size()) +
+                       "; resume with the same Points.");
   }
 
   template <int dim>
@@ -286,6 +314,25 @@ namespace impm
   {
     for (auto &p : postprocessors)
       p->initialize(state);
+  }
+
+  template <int dim>
+  std::vector<std::string>
+  Postprocessors<dim>::save_state() const
+  {
+    std::vector<std::string> states;
+    for (const auto &p : postprocessors)
+      states.push_back(p->save_state());
+    return states;
+  }
+
+  template <int dim>
+  void
+  Postprocessors<dim>::load_state(const std::vector<std::string> &states)
+  {
+    AssertDimension(states.size(), postprocessors.size());
+    for (unsigned int i = 0; i < postprocessors.size(); ++i)
+      postprocessors[i]->load_state(states[i]);
   }
 
   template <int dim>

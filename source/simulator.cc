@@ -93,6 +93,7 @@ namespace impm
     CriticalTimeStep<dim>::declare_parameters(prm);
     Postprocessors<dim>::declare_parameters(prm);
     StabilityAnalysis<dim>::declare_parameters(prm);
+    Checkpoint<dim>::declare_parameters(prm);
   }
 
   template <int dim>
@@ -139,6 +140,17 @@ namespace impm
     points.parse_parameters(prm, input_directory);
     time_stepping.parse_parameters(prm);
     postprocessors.parse_parameters(prm);
+    checkpoint.parse_parameters(prm);
+    if ((checkpoint.interval > 0 || checkpoint.resume) &&
+        time_stepping.scheme == "moving mesh" && !stability_analysis_mode)
+      throw InputError(
+        "Checkpoint/" +
+        std::string(checkpoint.resume ? "Resume = true" :
+                                        "Interval = " +
+                                          std::to_string(checkpoint.interval)) +
+        " is not available with Time stepping/Scheme = moving mesh (the "
+        "moved grid is not checkpointed): use Interval = 0 and Resume = "
+        "false, or Scheme = USL, USF or MUSL.");
     if (stability_analysis_mode)
       stability_analysis.parse_parameters(prm);
     if (fluid_method)
@@ -267,9 +279,14 @@ namespace impm
   void
   Simulator<dim>::setup()
   {
-    grid.create_triangulation();
-    grid.setup_dofs();
-    points.seed(grid, material.density);
+    if (checkpoint.resume)
+      checkpoint.load(*this); // grid with dofs, points, cell fields, scalars
+    else
+      {
+        grid.create_triangulation();
+        grid.setup_dofs();
+        points.seed(grid, material.density);
+      }
     if (time_stepping.fixed_time_step == 0 && method != Method::iMPM)
       mpm->time_step_sums = &time_stepping;
     mpm->reinit_nodal_fields();
@@ -306,6 +323,8 @@ namespace impm
     if (postprocessors.output_format == "vtu")
       writer =
         std::make_unique<OutputWriter<dim>>(output_directory, communicator);
+    if (checkpoint.resume) // postprocessors, statistics rows, output records
+      checkpoint.finish_load(*this);
     is_set_up = true;
   }
 
@@ -372,11 +391,25 @@ namespace impm
                       << " MPI rank(s), to t = " << end_time << " s; output in "
                       << output_directory << std::endl;
 
-    write_output();
-    double       next_output     = time + postprocessors.output_interval;
-    const double loop_start      = wall_clock();
+    if (!checkpoint.resumed_from.empty())
+      {
+        // The rows and frames up to the checkpoint are there already.
+        if (root)
+          progress_stream << "impm: resuming from " << checkpoint.resumed_from
+                          << " at step " << step << ", t = " << time << " s"
+                          << std::endl;
+      }
+    else
+      {
+        write_output();
+        next_output = time + postprocessors.output_interval;
+      }
+    // A resumed run counts the wall time of the steps before it.
+    const double loop_start      = wall_clock() - stepping_wall_time;
     double       last_progress   = loop_start;
     double       next_progress_t = 0.05 * end_time;
+    while (next_progress_t <= time)
+      next_progress_t += 0.05 * end_time;
     const double time_tolerance  = 1e-12 * end_time;
 
     while (time < end_time - time_tolerance)
@@ -427,6 +460,11 @@ namespace impm
               "the run has become unstable; lower the CFL number.");
           return dt;
         };
+        if (checkpoint.interval > 0) // what a failed step falls back to
+          {
+            stepping_wall_time = wall_clock() - loop_start;
+            checkpoint.snapshot(*this);
+          }
         if (points.gimp) // the node lattice, rebuilt if the grid changed
           {
             cells.update(grid.get_triangulation());
@@ -461,6 +499,14 @@ namespace impm
                 // The state itself is not finite: the original failure is
                 // the one to report.
               }
+            // The state at the start of the failed step, to resume from
+            // (with a smaller step, say).
+            if (checkpoint.write_failure(*this) && root)
+              progress_stream << "impm: checkpoint of step " << step
+                              << " (t = " << time
+                              << " s, the start of the failed step) written to "
+                              << output_directory << "/checkpoint"
+                              << std::endl;
             throw;
           }
         time += dt;
@@ -474,6 +520,11 @@ namespace impm
             write_output();
             while (next_output <= time + time_tolerance)
               next_output += postprocessors.output_interval;
+          }
+        if (checkpoint.interval > 0 && step % checkpoint.interval == 0)
+          {
+            stepping_wall_time = wall_clock() - loop_start;
+            checkpoint.write(*this);
           }
 
         const double now = wall_clock();
@@ -579,6 +630,14 @@ namespace impm
         progress_stream << std::endl;
         if (impm)
           progress_stream << pressure_summary.str() << std::endl;
+        if (checkpoint.n_written > 0)
+          progress_stream << "impm: " << checkpoint.n_written
+                          << " checkpoints written to " << output_directory
+                          << "/checkpoint, the last "
+                          << std::setprecision(3)
+                          << checkpoint.last_size / 1e6 << " MB in "
+                          << format_seconds(checkpoint.last_write_time)
+                          << std::endl;
       }
   }
 

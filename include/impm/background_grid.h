@@ -62,9 +62,10 @@ namespace impm
     void
     parse_parameters(ParameterHandler &prm);
 
-    /// Builds the coarse box and the static refinement.
+    /// Builds the coarse box and (with @p refine) the static refinement; a
+    /// resumed run loads its refinement onto the coarse box instead.
     void
-    create_triangulation();
+    create_triangulation(const bool refine = true);
 
     /// Distributes the nodal dofs and builds both constraint objects.
     void

@@ -20,6 +20,9 @@ namespace impm
 {
   using namespace dealii;
 
+  template <int dim>
+  class Checkpoint;
+
   /// Which limit set the iMPM time step.
   enum class TimeStepLimit
   {
@@ -161,6 +164,9 @@ namespace impm
     double level_set_time = 0, pressure_time = 0, transfer_time = 0;
 
   private:
+    // Reads and restores the step counters of the advected surface.
+    friend class Checkpoint<dim>;
+
     /// The advected surface: eq. 35 with the new grid velocity over @p dt,
     /// reinitialisation, cell types.
     void

@@ -15,6 +15,9 @@ namespace impm
 {
   using namespace dealii;
 
+  template <int dim>
+  class Checkpoint;
+
   /**
    * The material points: a Particles::ParticleHandler with the property
    * layout of ParticleProperties, the seeding (regular reference positions in
@@ -42,6 +45,11 @@ namespace impm
     void
     seed(const BackgroundGrid<dim> &grid, const double density);
 
+    /// Attaches the (empty) handler to @p grid's triangulation; seed()
+    /// starts with it, a resumed run (Checkpoint) loads the points into it.
+    void
+    initialize(const BackgroundGrid<dim> &grid);
+
     /**
      * Sorts the points into cells and ranks after they moved. Points that
      * left through an open face are removed and counted; one that left
@@ -66,6 +74,9 @@ namespace impm
     std::string                     particle_file;
 
   private:
+    // Restores the removed-points counter.
+    friend class Checkpoint<dim>;
+
     void
     seed_regular(const BackgroundGrid<dim> &grid, const double density);
     void

@@ -15,6 +15,9 @@ namespace impm
 {
   using namespace dealii;
 
+  template <int dim>
+  class Checkpoint;
+
   /**
    * Writes @p path whole or not at all: the content goes to a temporary file
    * that is renamed onto @p path. Throws OutputError on failure (this rank).
@@ -46,8 +49,15 @@ namespace impm
     {
       return table;
     }
+    /// Replaces the rows and rewrites the file (a resumed run keeps the
+    /// rows up to its checkpoint).
+    void
+    set_rows(const std::vector<std::vector<double>> &rows);
 
   private:
+    void
+    write() const;
+
     std::string                      path;
     std::vector<std::string>         column_names;
     std::vector<std::vector<double>> table;
@@ -76,6 +86,9 @@ namespace impm
           const std::vector<double> *pressure  = nullptr);
 
   private:
+    // Saves and restores the frame counter and the PVD records.
+    friend class Checkpoint<dim>;
+
     void
     write_particles(const std::string         &base,
                     const MaterialPoints<dim> &points) const;

@@ -58,6 +58,16 @@ namespace impm
     {}
     virtual std::vector<double>
     values(const SimulationState<dim> &state) const = 0;
+    /// What a resumed run needs of this postprocessor beyond initialize()
+    /// (Checkpoint), as one line of text.
+    virtual std::string
+    save_state() const
+    {
+      return {};
+    }
+    virtual void
+    load_state(const std::string &)
+    {}
   };
 
   /**
@@ -90,6 +100,11 @@ namespace impm
     initialize(const SimulationState<dim> &state) override;
     std::vector<double>
     values(const SimulationState<dim> &state) const override;
+    /// The tracked ids: the nearest point may have left meanwhile.
+    std::string
+    save_state() const override;
+    void
+    load_state(const std::string &text) override;
 
   private:
     std::vector<Point<dim>>            requested;
@@ -134,6 +149,11 @@ namespace impm
     column_names() const;
     std::vector<double>
     values(const SimulationState<dim> &state) const;
+    /// Postprocessor::save_state() of each, in order.
+    std::vector<std::string>
+    save_state() const;
+    void
+    load_state(const std::vector<std::string> &states);
 
     double      output_interval = 0;
     std::string output_format   = "vtu";

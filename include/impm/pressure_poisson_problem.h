@@ -19,6 +19,9 @@ namespace impm
 {
   using namespace dealii;
 
+  template <int dim>
+  class Checkpoint;
+
   /**
    * The cell-centred pressure Poisson problem of iMPM (seed 1 eq. 28-32,
    * 40-41): one unknown per fluid cell,
@@ -126,6 +129,10 @@ namespace impm
     unsigned int       last_iterations   = 0;
 
   private:
+    // Drops the kept AMG hierarchy at a checkpoint, so that a resumed
+    // run, which builds a new one, continues identically.
+    friend class Checkpoint<dim>;
+
     [[noreturn]] void
     throw_not_converged(const int          n_cells,
                         const unsigned int steps,

@@ -5,6 +5,7 @@
 
 #include <impm/background_grid.h>
 #include <impm/cell_table.h>
+#include <impm/checkpoint.h>
 #include <impm/critical_time_step.h>
 #include <impm/explicit_mpm.h>
 #include <impm/incompressible_mpm.h>
@@ -89,6 +90,8 @@ namespace impm
     /// Steps limited by each TimeStepLimit (iMPM).
     std::array<unsigned long long, 5>       limit_counts{};
     std::unique_ptr<StatisticsFile>   statistics;
+    /// Subsection Checkpoint: writes checkpoints, resumes from one.
+    Checkpoint<dim>                   checkpoint;
 
     double             end_time = 1;
     std::string        output_directory;
@@ -104,8 +107,13 @@ namespace impm
     double largest_dt  = 0;
     /// Wall time spent evaluating the critical time step formula.
     double time_step_wall_time = 0;
+    /// The time of the next statistics row and output frame.
+    double next_output = 0;
 
   private:
+    // Saves and restores the output writer and the wall-time origin.
+    friend class Checkpoint<dim>;
+
     /// The free surface and cell pressure of the present state (fluids).
     void
     update_cell_fields();
