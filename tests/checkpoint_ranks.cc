@@ -1,0 +1,225 @@
+// Checkpoint and restart across rank counts (doc/checkpoint.md), run on two
+// ranks only: a checkpoint written on one rank resumes on two, and one
+// written on two resumes on one. p4est repartitions the loaded forest and
+// the points and cell fields travel with their cells.
+//
+// For the explicit block (USL) and the iMPM dam break of checkpoint_restart
+// (AMG-preconditioned CG), each case is compared with the uninterrupted run
+// on the rank count of its first half: the largest difference of a
+// statistics value relative to its column's largest magnitude must stay
+// below 1e-12. The uninterrupted one- and two-rank runs differ by round-off
+// (the order of the sums), and that difference is checked against the same
+// bound, as the scale the restarts are measured against. Measured: 1.0e-15
+// (block) and 1.3e-15 (dam break) for the uninterrupted runs, 1.1e-15 and
+// 1.3e-15 for the restarts (ML builds the same hierarchy on both
+// partitions here; where it does not, the difference would be of the order
+// of the solver tolerance and this bound would say so).
+#include <impm/exceptions.h>
+
+#include <filesystem>
+
+#include "tests.h"
+
+namespace fs = std::filesystem;
+
+namespace
+{
+  const std::string dam_break = R"(
+set Dimension = 2
+set Method    = iMPM
+subsection Grid
+  set Lower corner = 0, 0
+  set Upper corner = 1.6, 0.8
+  set Cell size    = 0.02
+end
+subsection Material
+  set Model     = Newtonian fluid
+  set Density   = 1000
+  set Viscosity = 1.01e-3
+end
+subsection Material points
+  set Particles per cell = 2
+  subsection Region
+    set Function expression = (x < 0.6 && y < 0.4) ? 1 : 0
+  end
+end
+subsection Gravity
+  set Vector = 0, -9.8
+end
+subsection Time stepping
+  set CFL number = 0.5
+end
+subsection Postprocess
+  set Output interval        = 0.02
+  set Output format          = none
+  set List of postprocessors = energy, front position, fluid statistics, point displacement
+  subsection Point displacement
+    set Points = 0.58, 0.38
+  end
+end
+)";
+
+  const std::string block = R"(
+set Dimension = 2
+subsection Grid
+  set Lower corner = 0, 0
+  set Upper corner = 1, 1
+  set Cell size    = 0.05
+end
+subsection Material
+  set Density         = 1000
+  set Young's modulus = 1e5
+  set Poisson's ratio = 0.3
+end
+subsection Material points
+  set Particles per cell = 2
+  subsection Region
+    set Function expression = (x > 0.3 && x < 0.6 && y > 0.5 && y < 0.8) ? 1 : 0
+  end
+  subsection Initial velocity
+    set Function expression = 0.5 + 2*(y - 0.65); 0.2*(x - 0.45)
+  end
+end
+subsection Time stepping
+  set CFL number = 0.1
+end
+subsection Postprocess
+  set Output interval        = 0.02
+  set Output format          = none
+  set List of postprocessors = energy, point displacement
+  subsection Point displacement
+    set Points = 0.3, 0.5; 0.45, 0.65
+  end
+end
+)";
+
+  std::string
+  with(const std::string &prm,
+       const double       end_time,
+       const unsigned int interval,
+       const bool         resume)
+  {
+    return prm + "set End time = " + Utilities::to_string(end_time, 17) +
+           "\nsubsection Checkpoint\n  set Interval = " +
+           std::to_string(interval) +
+           "\n  set Resume = " + (resume ? "true" : "false") + "\nend\n";
+  }
+
+  /// The statistics rows of a run on @p comm (empty on the ranks outside).
+  std::vector<std::vector<double>>
+  run(const std::string        &prm,
+      const std::string        &folder,
+      MPI_Comm                  comm,
+      std::vector<std::string> &columns)
+  {
+    if (comm == MPI_COMM_NULL)
+      return {};
+    ParameterHandler parameters;
+    impm::Simulator<2>::declare_parameters(parameters);
+    parameters.parse_input_from_string(prm);
+    parameters.set("Output directory", folder);
+    std::ostringstream progress;
+    impm::Simulator<2> sim(parameters, ".", comm, progress);
+    sim.run();
+    columns = sim.statistics->columns();
+    return sim.statistics->rows();
+  }
+
+  double
+  difference(const std::vector<std::vector<double>> &a,
+             const std::vector<std::vector<double>> &b,
+             const std::vector<std::string>         &columns)
+  {
+    if (a.size() != b.size())
+      return std::numeric_limits<double>::infinity();
+    double worst = 0;
+    for (unsigned int c = 0; c < columns.size(); ++c)
+      {
+        if (columns[c] == "wall_time")
+          continue;
+        double scale = 0, diff = 0;
+        for (unsigned int r = 0; r < a.size(); ++r)
+          {
+            scale = std::max(scale, std::abs(a[r][c]));
+            diff  = std::max(diff, std::abs(a[r][c] - b[r][c]));
+          }
+        worst = std::max(worst, scale > 0 ? diff / scale : diff);
+      }
+    return worst;
+  }
+
+  void
+  check(const std::string &name,
+        const std::string &prm,
+        const double       T,
+        const double       T1,
+        const unsigned int k,
+        const double       bound)
+  {
+    deallog.push(name);
+    const bool root = Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
+    MPI_Comm   one;
+    MPI_Comm_split(MPI_COMM_WORLD, root ? 0 : MPI_UNDEFINED, 0, &one);
+    std::vector<std::string> columns;
+
+    const auto ref_1 = run(with(prm, T, k, false), name + "_1", one, columns);
+    const auto ref_2 =
+      run(with(prm, T, k, false), name + "_2", MPI_COMM_WORLD, columns);
+    MPI_Barrier(MPI_COMM_WORLD);
+
+    // The newest checkpoint of a run to T1 may be that of its last step,
+    // cut short to end at T1; the one before is a step of the full run.
+    const auto drop_newest = [&](const std::string &folder) {
+      if (root)
+        fs::remove_all(folder + "/checkpoint");
+      MPI_Barrier(MPI_COMM_WORLD);
+    };
+    // Written on one rank, resumed on two.
+    run(with(prm, T1, k, false), name + "_1to2", one, columns);
+    drop_newest(name + "_1to2");
+    const auto resumed_2 =
+      run(with(prm, T, k, true), name + "_1to2", MPI_COMM_WORLD, columns);
+    // Written on two ranks, resumed on one.
+    run(with(prm, T1, k, false), name + "_2to1", MPI_COMM_WORLD, columns);
+    drop_newest(name + "_2to1");
+    const auto resumed_1 =
+      run(with(prm, T, k, true), name + "_2to1", one, columns);
+    MPI_Barrier(MPI_COMM_WORLD);
+
+    if (root)
+      {
+        deallog << "bound " << bound << " on the largest relative difference"
+                << std::endl;
+        deallog << "uninterrupted, 1 rank against 2: "
+                << yes_no(difference(ref_1, ref_2, columns) <= bound)
+                << std::endl;
+        deallog << "checkpoint on 1 rank, resumed on 2, against 1 rank: "
+                << yes_no(difference(ref_1, resumed_2, columns) <= bound)
+                << std::endl;
+        deallog << "checkpoint on 2 ranks, resumed on 1, against 2 ranks: "
+                << yes_no(difference(ref_2, resumed_1, columns) <= bound)
+                << std::endl;
+        std::cout << name << ": 1 vs 2 ranks "
+                  << difference(ref_1, ref_2, columns) << ", 1->2 "
+                  << difference(ref_1, resumed_2, columns) << ", 2->1 "
+                  << difference(ref_2, resumed_1, columns) << std::endl;
+        MPI_Comm_free(&one);
+      }
+    deallog.pop();
+  }
+} // namespace
+
+int
+main(int argc, char **argv)
+{
+  Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
+  initlog();
+  if (Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+    for (const std::string name : {"block", "dam_break"})
+      for (const std::string suffix : {"_1", "_2", "_1to2", "_2to1"})
+        fs::remove_all(name + suffix);
+  MPI_Barrier(MPI_COMM_WORLD);
+
+  check("block", block, 0.1, 0.055, 20, 1e-12);
+  check("dam_break", dam_break, 0.3, 0.17, 8, 1e-12);
+}
