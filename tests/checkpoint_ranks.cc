@@ -4,16 +4,17 @@
 // the points and cell fields travel with their cells.
 //
 // For the explicit block (USL) and the iMPM dam break of checkpoint_restart
-// (AMG-preconditioned CG), each case is compared with the uninterrupted run
-// on the rank count of its first half: the largest difference of a
-// statistics value relative to its column's largest magnitude must stay
-// below 1e-12. The uninterrupted one- and two-rank runs differ by round-off
-// (the order of the sums), and that difference is checked against the same
-// bound, as the scale the restarts are measured against. Measured: 1.0e-15
-// (block) and 1.3e-15 (dam break) for the uninterrupted runs, 1.1e-15 and
-// 1.3e-15 for the restarts (ML builds the same hierarchy on both
-// partitions here; where it does not, the difference would be of the order
-// of the solver tolerance and this bound would say so).
+// (AMG-preconditioned CG) with the particle and the advected surface (whose
+// level set travels with the cells), each case is compared with the
+// uninterrupted run on the rank count of its first half: the largest
+// difference of a statistics value relative to its column's largest
+// magnitude must stay below 1e-13. The uninterrupted one- and two-rank runs
+// differ by round-off (the order of the sums), and that difference is
+// checked against the same bound, as the scale the restarts are measured
+// against. Measured: 1.0e-15 (block) and 0 (dam breaks) for the
+// uninterrupted runs, 1.1e-15 and 0 for the restarts. (A resumed dam break
+// whose pressure started CG from 0 instead of the checkpointed field
+// differs by 3e-12.)
 #include <impm/exceptions.h>
 
 #include <filesystem>
@@ -215,11 +216,19 @@ main(int argc, char **argv)
   Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   initlog();
   if (Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
-    for (const std::string name : {"block", "dam_break"})
+    for (const std::string name : {"block", "dam_break", "dam_break_advected"})
       for (const std::string suffix : {"_1", "_2", "_1to2", "_2to1"})
         fs::remove_all(name + suffix);
   MPI_Barrier(MPI_COMM_WORLD);
 
-  check("block", block, 0.1, 0.055, 20, 1e-12);
-  check("dam_break", dam_break, 0.3, 0.17, 8, 1e-12);
+  check("block", block, 0.1, 0.055, 20, 1e-13);
+  check("dam_break", dam_break, 0.2, 0.11, 6, 1e-13);
+  check("dam_break_advected",
+        dam_break +
+          "subsection Incompressible\n  set Free surface = advected level "
+          "set\nend\n",
+        0.2,
+        0.11,
+        6,
+        1e-13);
 }

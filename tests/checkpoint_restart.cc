@@ -16,8 +16,9 @@
 // (those the interrupted runs wrote after their checkpoints are dropped)
 // and, for the block with VTU output, particles.pvd and grid.pvd equal the
 // reference's.
-// 4. A run that fails (the block falls through the closed bottom: the
-//    RunFailure is thrown by the sort after the points moved) writes the
+// 4. A run that fails (the block, seeded 0.1 m above the floor, falls
+//    through the closed bottom: the RunFailure is thrown by the sort after
+//    the points moved) writes the
 //    state at the start of the failed step; resumed, it fails in the same
 //    step with the same message (the same point id and position), which it
 //    would not if the checkpoint held the moved points.
@@ -278,15 +279,15 @@ main(int argc, char **argv)
     fs::remove_all("failure");
   MPI_Barrier(MPI_COMM_WORLD);
 
-  check_restart("dam_break", dam_break, 0.3, 0.17, 0.24, 8);
+  check_restart("dam_break", dam_break, 0.2, 0.11, 0.16, 6);
   check_restart("dam_break_advected",
                 dam_break +
                   "subsection Incompressible\n  set Free surface = advected "
                   "level set\nend\n",
-                0.3,
-                0.17,
-                0.24,
-                8);
+                0.2,
+                0.11,
+                0.16,
+                6);
   check_restart("block", block, 0.1, 0.055, 0.08, 20);
 
   // A failed step is checkpointed as it began.
@@ -299,7 +300,9 @@ main(int argc, char **argv)
            false,
            "subsection Grid\n  subsection Boundary\n    set Bottom = free\n"
            "  end\nend\nsubsection Postprocess\n  set Output format = none\n"
-           "end\n");
+           "end\nsubsection Material points\n  subsection Region\n    set "
+           "Function expression = (x > 0.3 && x < 0.6 && y > 0.1 && y < 0.4) "
+           "? 1 : 0\n  end\nend\n");
     std::string messages[2];
     for (unsigned int attempt = 0; attempt < 2; ++attempt)
       {
