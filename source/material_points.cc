@@ -97,24 +97,28 @@ namespace impm
 
   template <int dim>
   void
+  MaterialPoints<dim>::initialize(const BackgroundGrid<dim> &grid)
+  {
+    if (handler_initialized)
+      return;
+    handler_initialized = true;
+    handler.initialize(grid.get_triangulation(),
+                       grid.mapping,
+                       Props::n_properties);
+    handler.signals.particle_lost.connect(
+      [this](const typename Particles::ParticleIterator<dim> &particle,
+             const typename Triangulation<dim>::active_cell_iterator &) {
+        lost_points.push_back({particle->get_id(), particle->get_location()});
+      });
+  }
+
+  template <int dim>
+  void
   MaterialPoints<dim>::seed(const BackgroundGrid<dim> &grid,
                             const double               density)
   {
-    if (!handler_initialized) // the first seeding
-      {
-        handler_initialized = true;
-        handler.initialize(grid.get_triangulation(),
-                           grid.mapping,
-                           Props::n_properties);
-        handler.signals.particle_lost.connect(
-          [this](const typename Particles::ParticleIterator<dim> &particle,
-                 const typename Triangulation<dim>::active_cell_iterator &) {
-            lost_points.push_back(
-              {particle->get_id(), particle->get_location()});
-          });
-      }
-    else // seeding again on a refined grid
-      handler.clear_particles();
+    initialize(grid);
+    handler.clear_particles(); // seeding again on a refined grid
 
     if (particle_file.empty())
       seed_regular(grid, density);

@@ -17,6 +17,9 @@ namespace impm
 {
   using namespace dealii;
 
+  template <int dim>
+  class Checkpoint;
+
   /**
    * Writes @p path whole or not at all: the content goes to a temporary file
    * that is renamed onto @p path. Throws OutputError on failure (this rank).
@@ -48,8 +51,15 @@ namespace impm
     {
       return table;
     }
+    /// Replaces the rows and rewrites the file (a resumed run keeps the
+    /// rows up to its checkpoint).
+    void
+    set_rows(const std::vector<std::vector<double>> &rows);
 
   private:
+    void
+    write() const;
+
     std::string                      path;
     std::vector<std::string>         column_names;
     std::vector<std::vector<double>> table;
@@ -87,6 +97,9 @@ namespace impm
           const std::vector<double> *pressure  = nullptr);
 
   private:
+    // Saves and restores the frame counter and the PVD records.
+    friend class Checkpoint<dim>;
+
     void
     write_particles(const double               time,
                     const std::string         &base,
