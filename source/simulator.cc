@@ -252,6 +252,10 @@ namespace impm
             "without hanging nodes (its WENO stencils are uniform): Grid/"
             "Adaptive refinement/Enabled must be false.");
         adaptive.transferred_fields.push_back(&impm->pressure_problem.pressure);
+        // The advected surface is state, not rebuilt from the points: it
+        // moves with its cells when the ranks are repartitioned.
+        if (impm->advected_surface)
+          adaptive.transferred_fields.push_back(&level_set.phi);
       }
   }
 
@@ -370,6 +374,15 @@ namespace impm
               cell->clear_coarsen_flag();
             }
         adaptive.execute(grid, points);
+        if (impm && impm->advected_surface) // its ghosts and cell types
+          {
+            cells.update(grid.get_triangulation());
+            cells.exchange_to_ghosts(level_set.phi);
+            level_set.type.resize(cells.n_cells());
+            for (unsigned int c = 0; c < cells.n_cells(); ++c)
+              level_set.type[c] =
+                level_set.phi[c] < 0 ? CellType::fluid : CellType::air;
+          }
         if (initial && flagged)
           points.seed(grid, material.density);
         else if (flagged)

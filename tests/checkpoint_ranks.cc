@@ -216,7 +216,8 @@ main(int argc, char **argv)
   Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   initlog();
   if (Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
-    for (const std::string name : {"block", "dam_break", "dam_break_advected"})
+    for (const std::string name :
+         {"block", "dam_break", "dam_break_advected", "dam_break_adaptive"})
       for (const std::string suffix : {"_1", "_2", "_1to2", "_2to1"})
         fs::remove_all(name + suffix);
   MPI_Barrier(MPI_COMM_WORLD);
@@ -227,6 +228,15 @@ main(int argc, char **argv)
         dam_break +
           "subsection Incompressible\n  set Free surface = advected level "
           "set\nend\n",
+        0.2,
+        0.11,
+        6,
+        1e-13);
+  check("dam_break_adaptive",
+        dam_break +
+          "subsection Grid\n  set Cell size = 0.04\n  subsection Adaptive "
+          "refinement\n    set Enabled = true\n    set Maximum level = "
+          "1\n  end\nend\n",
         0.2,
         0.11,
         6,
