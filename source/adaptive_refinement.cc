@@ -60,8 +60,9 @@ namespace impm
       Patterns::Integer(1),
       "Steps between two adaptations. On more than one MPI rank, also the "
       "steps between two checks of the load balance (with or without "
-      "Enabled): the cells are repartitioned, weighted by 1 + the points "
-      "they hold, when a rank holds more than 10% above the mean.");
+      "Enabled): the cells are repartitioned, each weighing 1 + 10 x the "
+      "points it holds, when a rank's summed weight is more than 10% above "
+      "the mean.");
     prm.leave_subsection();
     prm.leave_subsection();
   }
@@ -92,7 +93,6 @@ namespace impm
         using cell_iterator = typename Triangulation<dim>::cell_iterator;
         using CellStatus    = typename Triangulation<dim>::CellStatus;
         weight_connection.disconnect();
-        // The cost of a cell: its storage and loops (1) and its points.
         weight_connection = grid.get_triangulation().signals.weight.connect(
           [&points](const cell_iterator &cell,
                     const CellStatus     status) -> unsigned int {
@@ -102,7 +102,7 @@ namespace impm
                 n += points.handler.n_particles_in_cell(child);
             else if (status != Triangulation<dim>::CELL_INVALID)
               n = points.handler.n_particles_in_cell(cell);
-            return 1 + n;
+            return cell_weight(n);
           });
       }
     (void)grid;
@@ -470,11 +470,16 @@ namespace impm
 
   template <int dim>
   double
-  AdaptiveRefinement<dim>::imbalance(const MaterialPoints<dim> &points,
-                                     MPI_Comm communicator) const
+  AdaptiveRefinement<dim>::imbalance(const BackgroundGrid<dim> &grid,
+                                     const MaterialPoints<dim> &points) const
   {
-    const double local = points.handler.n_locally_owned_particles();
-    const double most  = Utilities::MPI::max(local, communicator);
+    // The partition's own measure: the summed cell weights of each rank.
+    double local = 0;
+    const MPI_Comm communicator = grid.communicator;
+    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+      if (cell->is_locally_owned())
+        local += cell_weight(points.handler.n_particles_in_cell(cell));
+    const double most = Utilities::MPI::max(local, communicator);
     const double mean  = Utilities::MPI::sum(local, communicator) /
                         Utilities::MPI::n_mpi_processes(communicator);
     return mean > 0 ? most / mean : 1.;

@@ -364,7 +364,7 @@ namespace impm
             flagged = adaptive.flag_cells(grid, cells, level_set, points);
           }
         // Repartition on its own only when the points are out of balance.
-        if (!flagged && !(parallel && adaptive.imbalance(points, communicator) >
+        if (!flagged && !(parallel && adaptive.imbalance(grid, points) >
                                         (initial ? 1.0 : 1.1)))
           break;
         if (!flagged)

@@ -29,8 +29,7 @@ namespace impm
    * size; the extra parent cell is the hysteresis that keeps a cell from
    * being refined and coarsened in turn. The distance is the shortest path
    * from centre to centre through cells that share a vertex. p4est keeps
-   * the 2:1 balance and repartitions the cells weighted by 1 + the number
-   * of points in them.
+   * the 2:1 balance and repartitions the cells weighted by cell_weight().
    *
    * The points move with their cells (ParticleHandler's transfer). Since a
    * point keeps its volume, the points of a refined cell are too few for
@@ -117,9 +116,23 @@ namespace impm
                     MaterialPoints<dim>       &points,
                     const double               time);
 
-    /// The largest number of points of a rank over the mean (1 = balanced).
+    /// The largest summed cell weight of a rank over the mean (1 =
+    /// balanced).
     double
-    imbalance(const MaterialPoints<dim> &points, MPI_Comm communicator) const;
+    imbalance(const BackgroundGrid<dim> &grid,
+              const MaterialPoints<dim> &points) const;
+
+    /**
+     * The partition weight of a cell holding @p n points: 1 for its storage
+     * and the loops over all cells, 10 per point for P2G, G2P and the sort
+     * (a point costs about ten times an empty cell in the 2D dam break; the
+     * same ratio as deal.II's step-68).
+     */
+    static unsigned int
+    cell_weight(const unsigned int n)
+    {
+      return 1 + 10 * n;
+    }
 
     /// Cell-centred fields (indexed by active cell index) to carry along.
     std::vector<std::vector<double> *> transferred_fields;
