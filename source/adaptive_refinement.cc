@@ -159,7 +159,7 @@ namespace impm
     std::deque<unsigned int>   queue;
     for (const unsigned int c : table.owned_cells)
       queue.push_back(c), queued[c] = 1;
-    for (unsigned int round = 0;; ++round)
+    while (true)
       {
         while (!queue.empty())
           {
@@ -190,7 +190,6 @@ namespace impm
             }
         if (!Utilities::MPI::logical_or(changed, table.communicator))
           break;
-        (void)round;
       }
 
     // Only a cell the surface is about to reach (half the band) makes the
@@ -442,17 +441,10 @@ namespace impm
     points.handler.remove_particles(removed);
 
     // Globally unique ids for the new points, after every id in use.
-    unsigned long long local = created.size(), offset = 0;
-    MPI_Exscan(&local,
-               &offset,
-               1,
-               MPI_UNSIGNED_LONG_LONG,
-               MPI_SUM,
-               grid.communicator);
-    if (Utilities::MPI::this_mpi_process(grid.communicator) == 0)
-      offset = 0;
     types::particle_index id =
-      points.handler.get_next_free_particle_index() + offset;
+      points.handler.get_next_free_particle_index() +
+      MaterialPoints<dim>::points_on_lower_ranks(created.size(),
+                                                 grid.communicator);
     for (const NewPoint &p : created)
       points.handler.insert_particle(p.location,
                                      Point<dim>::unit_vector(0) * 0.5,

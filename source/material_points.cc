@@ -138,6 +138,22 @@ namespace impm
   }
 
   template <int dim>
+  unsigned long long
+  MaterialPoints<dim>::points_on_lower_ranks(const unsigned long long n_local,
+                                             const MPI_Comm communicator)
+  {
+    unsigned long long offset = 0;
+    MPI_Exscan(&n_local,
+               &offset,
+               1,
+               MPI_UNSIGNED_LONG_LONG,
+               MPI_SUM,
+               communicator);
+    // MPI leaves rank 0's result undefined.
+    return Utilities::MPI::this_mpi_process(communicator) == 0 ? 0 : offset;
+  }
+
+  template <int dim>
   void
   MaterialPoints<dim>::seed_regular(const BackgroundGrid<dim> &grid,
                                     const double               density)
@@ -163,15 +179,8 @@ namespace impm
               seeds.emplace_back(cell, reference);
           }
 
-    unsigned long long local = seeds.size(), offset = 0;
-    MPI_Exscan(&local,
-               &offset,
-               1,
-               MPI_UNSIGNED_LONG_LONG,
-               MPI_SUM,
-               grid.communicator);
-    if (Utilities::MPI::this_mpi_process(grid.communicator) == 0)
-      offset = 0;
+    unsigned long long offset =
+      points_on_lower_ranks(seeds.size(), grid.communicator);
 
     std::vector<double> properties(Props::n_properties);
     for (const auto &[cell, reference] : seeds)

@@ -60,6 +60,15 @@ namespace impm
     void
     sort_into_cells(const BackgroundGrid<dim> &grid, const double time);
 
+    /**
+     * The number of new points the ranks before this one create, when each
+     * rank creates @p n_local: the offset of this rank's block of new,
+     * globally unique ids. Collective.
+     */
+    static unsigned long long
+    points_on_lower_ranks(const unsigned long long n_local,
+                          const MPI_Comm           communicator);
+
     /// Particles removed through open faces so far (all ranks).
     unsigned long long
     n_removed() const
