@@ -37,6 +37,10 @@ list(REMOVE_ITEM IMPM_LIBRARY_SOURCES ${CMAKE_SOURCE_DIR}/source/main.cc)
 add_library(impm_library SHARED ${IMPM_LIBRARY_SOURCES})
 target_include_directories(impm_library PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/include)
 deal_ii_setup_target(impm_library)
+# The particle kernels: vectorized for this machine's instruction set.
+set_source_files_properties(${CMAKE_SOURCE_DIR}/source/explicit_mpm.cc
+  ${CMAKE_SOURCE_DIR}/source/material_points.cc
+  PROPERTIES COMPILE_OPTIONS "-O3;-march=native;-mno-avx512f")
 
 add_executable(impm ${CMAKE_SOURCE_DIR}/source/main.cc)
 target_link_libraries(impm impm_library)

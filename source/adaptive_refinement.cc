@@ -75,8 +75,8 @@ namespace impm
     prm.enter_subsection("Adaptive refinement");
     enabled       = prm.get_bool("Enabled");
     maximum_level = prm.get_integer("Maximum level");
-    criterion     = prm.get("Criterion") == "material" ? Criterion::material :
-                                                         Criterion::free_surface;
+    criterion     = prm.get("Criterion") == "material" ? Criterion::material
+                                                       : Criterion::free_surface;
     band_width    = prm.get_double("Band width");
     interval      = prm.get_integer("Interval");
     prm.leave_subsection();
@@ -138,7 +138,7 @@ namespace impm
 
     // Shortest centre-to-centre paths, cut beyond the largest distance any
     // flag reads (a coarse cell's coarsening threshold).
-    const double cut = (band_width + 2) * 2 * grid.cell_size;
+    const double cut   = (band_width + 2) * 2 * grid.cell_size;
     const auto   relax = [&](const unsigned int c) {
       double best = distance[c];
       for (auto k = table.vertex_neighbors_begin(c);
@@ -203,9 +203,9 @@ namespace impm
         const double       h     = table.extents[c][0];
         const unsigned int minimum_level =
           grid.static_refinement_levels > 0 &&
-              grid.static_refinement_region.value(table.centres[c]) > 0.5 ?
-            grid.static_refinement_levels :
-            0;
+              grid.static_refinement_region.value(table.centres[c]) > 0.5
+            ? grid.static_refinement_levels
+            : 0;
         cell->clear_refine_flag();
         cell->clear_coarsen_flag();
         if (level < minimum_level ||
@@ -274,8 +274,8 @@ namespace impm
               field->assign(tria.n_active_cells(), 0.);
             tria.notify_ready_to_unpack(
               handle,
-              [&](const cell_iterator                                  &cell,
-                  const CellStatus                                      status,
+              [&](const cell_iterator &cell,
+                  const CellStatus     status,
                   const boost::iterator_range<std::vector<char>::const_iterator>
                     &data) {
                 std::vector<double> values(n_fields);
@@ -300,20 +300,21 @@ namespace impm
   template <int dim>
   std::pair<unsigned int, unsigned int>
   AdaptiveRefinement<dim>::split_and_merge(const BackgroundGrid<dim> &grid,
+                                           CellTable<dim>            &table,
                                            MaterialPoints<dim>       &points,
                                            const double               time)
   {
-    using Props                     = ParticleProperties<dim>;
-    constexpr unsigned int n_family = 1u << dim;
-    const unsigned int     n        = points.particles_per_cell;
-    const unsigned int     n_slots  = Utilities::pow(n, dim);
+    using Props                        = ParticleProperties<dim>;
+    constexpr unsigned int n_family    = 1u << dim;
+    const unsigned int     n           = points.particles_per_cell;
+    const unsigned int     n_slots     = Utilities::pow(n, dim);
     const double           split_ratio = 0.6 * n_family;
     const double           merge_ratio = 1.5 / n_family;
 
     struct NewPoint
     {
-      Point<dim>                                         location;
-      std::array<double, Props::n_properties>            properties;
+      Point<dim>                                        location;
+      std::array<double, Props::n_properties>           properties;
       typename Triangulation<dim>::active_cell_iterator cell;
     };
     std::vector<NewPoint> created;
@@ -341,17 +342,15 @@ namespace impm
         const double regular_volume = cell->measure() / n_slots;
         slots.clear();
         const auto range = points.handler.particles_in_cell(cell);
-        for (auto particle = range.begin(); particle != range.end();
-             ++particle)
+        for (auto particle = range.begin(); particle != range.end(); ++particle)
           {
             ArrayView<double> props = particle->get_properties();
-            const double ratio = props[Props::volume] / regular_volume;
+            const double      ratio = props[Props::volume] / regular_volume;
             if (ratio > split_ratio)
               {
                 // 2^dim children at +-1/4 of the spacing: the regular
                 // seeding of the finer cell for a regularly seeded point.
-                const double spacing =
-                  std::pow(props[Props::volume], 1. / dim);
+                const double spacing = std::pow(props[Props::volume], 1. / dim);
                 std::array<double, Props::n_properties> child;
                 std::copy(props.begin(), props.end(), child.begin());
                 child[Props::mass] /= n_family;
@@ -378,9 +377,9 @@ namespace impm
               }
             else if (ratio < merge_ratio)
               {
-                const Point<dim> xi      = particle->get_reference_location();
-                unsigned int     slot    = 0;
-                unsigned int     stride  = 1;
+                const Point<dim> xi     = particle->get_reference_location();
+                unsigned int     slot   = 0;
+                unsigned int     stride = 1;
                 for (unsigned int d = 0; d < dim; ++d, stride *= n)
                   slot += std::min(n - 1,
                                    static_cast<unsigned int>(
@@ -417,8 +416,7 @@ namespace impm
                     moment[d] += m * p->get_location()[d];
                     momentum[d] += m * q[Props::velocity + d];
                   }
-                for (unsigned int i = Props::stress;
-                     i < Props::material_id;
+                for (unsigned int i = Props::stress; i < Props::material_id;
                      ++i)
                   sum[i] += m * q[i];
               }
@@ -446,15 +444,15 @@ namespace impm
       MaterialPoints<dim>::points_on_lower_ranks(created.size(),
                                                  grid.communicator);
     for (const NewPoint &p : created)
-      points.handler.insert_particle(p.location,
-                                     Point<dim>::unit_vector(0) * 0.5,
-                                     id++,
-                                     p.cell,
-                                     ArrayView<const double>(p.properties.data(),
-                                                             p.properties.size()));
+      points.handler.insert_particle(
+        p.location,
+        Point<dim>::unit_vector(0) * 0.5,
+        id++,
+        p.cell,
+        ArrayView<const double>(p.properties.data(), p.properties.size()));
     // New and moved points find their cells (the reference locations of
     // every point are recomputed).
-    points.sort_into_cells(grid, time);
+    points.sort_into_cells(grid, table, time);
     n_split += Utilities::MPI::sum(n_split_here, grid.communicator);
     n_merged += Utilities::MPI::sum(n_merged_here, grid.communicator);
     return {n_split_here, n_merged_here};
@@ -466,13 +464,13 @@ namespace impm
                                      const MaterialPoints<dim> &points) const
   {
     // The partition's own measure: the summed cell weights of each rank.
-    double local = 0;
+    double         local        = 0;
     const MPI_Comm communicator = grid.communicator;
     for (const auto &cell : grid.get_triangulation().active_cell_iterators())
       if (cell->is_locally_owned())
         local += cell_weight(points.handler.n_particles_in_cell(cell));
     const double most = Utilities::MPI::max(local, communicator);
-    const double mean  = Utilities::MPI::sum(local, communicator) /
+    const double mean = Utilities::MPI::sum(local, communicator) /
                         Utilities::MPI::n_mpi_processes(communicator);
     return mean > 0 ? most / mean : 1.;
   }

@@ -169,8 +169,9 @@ namespace impm
     n["limit_counts"]        = {};
     for (const auto c : sim.limit_counts)
       n["limit_counts"].push_back(double(c));
-    n["n_removed"]   = {double(sim.points.n_removed_total)};
-    n["previous_dt"] = {sim.mpm->previous_dt};
+    n["n_removed"]              = {double(sim.points.n_removed_total)};
+    n["moved_since_compaction"] = {double(sim.points.moved_since_compaction)};
+    n["previous_dt"]            = {sim.mpm->previous_dt};
 
     if (sim.impm)
       {
@@ -279,6 +280,8 @@ namespace impm
       sim.limit_counts[i] = static_cast<unsigned long long>(limits[i]);
     sim.points.n_removed_total =
       static_cast<unsigned long long>(one("n_removed"));
+    sim.points.moved_since_compaction =
+      static_cast<unsigned long long>(one("moved_since_compaction"));
     sim.mpm->previous_dt = one("previous_dt");
 
     if (sim.impm)

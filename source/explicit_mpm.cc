@@ -4,8 +4,8 @@
 
 #include <impm/exceptions.h>
 #include <impm/explicit_mpm.h>
-#include <impm/phase_timer.h>
 #include <impm/particle_properties.h>
+#include <impm/phase_timer.h>
 #include <impm/shape_functions.h>
 
 #include <cmath>
@@ -15,61 +15,30 @@ namespace impm
 {
   namespace
   {
-    template <int dim>
-    std::array<double, dim>
-    inverse_extents(
-      const typename Triangulation<dim>::active_cell_iterator &cell)
-    {
-      // Cartesian cell: vertex 0 is the lower, the last vertex the upper
-      // corner.
-      const Tensor<1, dim> extent =
-        cell->vertex(GeometryInfo<dim>::vertices_per_cell - 1) -
-        cell->vertex(0);
-      std::array<double, dim> inverse;
-      for (unsigned int d = 0; d < dim; ++d)
-        inverse[d] = 1. / extent[d];
-      return inverse;
-    }
-
     // Moving mesh (seed 2 section 2.2): the cell map moved by the nodal
     // displacements u_v, F = I + sum_v u_v (x) dN_v/dX; the gradients in the
     // current configuration are F^-T dN_v/dX.
     template <int dim, std::size_t n_vertices>
     void
     map_gradients_to_deformed_cell(
-      std::array<std::array<double, dim>, n_vertices>       &gradient,
-      const std::array<std::array<double, dim>, n_vertices> &u)
+      std::array<std::array<double, n_vertices>, dim>       &gradient,
+      const std::array<std::array<double, n_vertices>, dim> &u)
     {
       Tensor<2, dim> F = unit_symmetric_tensor<dim>();
       for (unsigned int v = 0; v < n_vertices; ++v)
         for (unsigned int c = 0; c < dim; ++c)
           for (unsigned int d = 0; d < dim; ++d)
-            F[c][d] += u[v][c] * gradient[v][d];
+            F[c][d] += u[c][v] * gradient[d][v];
       const Tensor<2, dim> F_inverse_transpose = transpose(invert(F));
       for (unsigned int v = 0; v < n_vertices; ++v)
         {
           Tensor<1, dim> g;
           for (unsigned int d = 0; d < dim; ++d)
-            g[d] = gradient[v][d];
+            g[d] = gradient[d][v];
           g = F_inverse_transpose * g;
           for (unsigned int d = 0; d < dim; ++d)
-            gradient[v][d] = g[d];
+            gradient[d][v] = g[d];
         }
-    }
-
-    // The cell's nodal values of a ghosted nodal vector field.
-    template <int dim, std::size_t n_vertices>
-    std::array<std::array<double, dim>, n_vertices>
-    cell_values(
-      const LinearAlgebra::distributed::Vector<double>            &field,
-      const std::vector<types::global_dof_index>                  &dofs,
-      const std::array<std::array<unsigned int, dim>, n_vertices> &local_dof)
-    {
-      std::array<std::array<double, dim>, n_vertices> values;
-      for (unsigned int v = 0; v < n_vertices; ++v)
-        for (unsigned int c = 0; c < dim; ++c)
-          values[v][c] = field(dofs[local_dof[v][c]]);
-      return values;
     }
   } // namespace
 
@@ -90,10 +59,12 @@ namespace impm
 
   template <int dim>
   ExplicitMPM<dim>::ExplicitMPM(const BackgroundGrid<dim> &grid,
+                                CellTable<dim>            &cells,
                                 MaterialPoints<dim>       &points,
                                 const LinearElastic<dim>  &material,
                                 const Tensor<1, dim>      &gravity)
       : grid(grid)
+      , cells(cells)
       , points(points)
       , material(material)
       , gravity(gravity)
@@ -114,6 +85,41 @@ namespace impm
     velocity_stress.reinit(mass);
     displacement.reinit(mass);
     moving_mesh_started = false;
+
+    // Every locally owned cell's nodal entries, as indices into the vectors'
+    // local storage (owned, then ghost), so the particle loops neither look
+    // up global indices nor go through the constraints where a cell has no
+    // hanging node.
+    cells.update(grid.get_triangulation());
+    const auto                          &partitioner = *mass.get_partitioner();
+    const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
+    std::vector<types::global_dof_index> dof_indices(n_dofs);
+    cell_dofs.resize(cells.owned_cells.size());
+    cell_constrained.assign(cells.owned_cells.size(), 0);
+    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
+      {
+        dof_cell(j)->get_dof_indices(dof_indices);
+        for (unsigned int v = 0; v < n_vertices; ++v)
+          for (unsigned int c = 0; c < dim; ++c)
+            {
+              const auto i              = dof_indices[grid.local_dof[v][c]];
+              cell_dofs[j][v * dim + c] = partitioner.global_to_local(i);
+              if (grid.hanging_node_constraints.is_constrained(i))
+                cell_constrained[j] = 1;
+            }
+      }
+  }
+
+  template <int dim>
+  typename DoFHandler<dim>::active_cell_iterator
+  ExplicitMPM<dim>::dof_cell(const unsigned int j) const
+  {
+    const auto &cell = cells.cells[cells.owned_cells[j]];
+    return
+      typename DoFHandler<dim>::active_cell_iterator(&grid.get_triangulation(),
+                                                     cell->level(),
+                                                     cell->index(),
+                                                     &grid.dof_handler);
   }
 
   template <int dim>
@@ -124,8 +130,7 @@ namespace impm
     PhaseTimer phase(timer, "P2G");
     const bool collect = collect_time_step_sums && time_step_sums != nullptr;
     using Props        = ParticleProperties<dim>;
-    constexpr unsigned int n_vertices = Q1Shape<dim>::n;
-    const unsigned int     n_dofs     = grid.fe.n_dofs_per_cell();
+    const unsigned int n_dofs = grid.fe.n_dofs_per_cell();
 
     mass     = 0;
     momentum = 0;
@@ -134,30 +139,30 @@ namespace impm
       forces && internal_force == InternalForce::deviatoric && viscosity > 0;
     if (viscous_floor)
       viscous_diagonal = 0;
+    const bool stress_force = forces && internal_force != InternalForce::none;
 
     std::vector<types::global_dof_index> dof_indices(n_dofs);
     dealii::Vector<double> local_mass(n_dofs), local_momentum(n_dofs),
       local_force(n_dofs), local_diagonal(n_dofs);
     Q1Shape<dim> shape;
 
-    for (const auto &cell : grid.dof_handler.active_cell_iterators())
+    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
       {
-        if (!cell->is_locally_owned() ||
-            points.handler.n_particles_in_cell(cell) == 0)
+        const unsigned int c    = cells.owned_cells[j];
+        const auto        &cell = cells.cells[c];
+        if (points.handler.n_particles_in_cell(cell) == 0)
           continue;
-        const auto inverse_h = inverse_extents<dim>(cell);
-        cell->get_dof_indices(dof_indices);
-        std::array<std::array<double, dim>, n_vertices> u_cell{};
+        const auto &ld        = cell_dofs[j];
+        const auto  inverse_h = inverse_extents(c);
+        std::array<std::array<double, n_vertices>, dim> u_cell{};
         if (moving_mesh_started)
-          u_cell = cell_values<dim, n_vertices>(displacement,
-                                                dof_indices,
-                                                grid.local_dof);
+          u_cell = cell_values(displacement, ld);
 
         std::array<double, n_vertices>                  m{}, c_visc{};
-        std::array<std::array<double, dim>, n_vertices> p{}, f{};
+        std::array<std::array<double, n_vertices>, dim> p{}, f{};
         for (const auto &particle : points.handler.particles_in_cell(cell))
           {
-            const ArrayView<const double> props = particle.get_properties();
+            const double    *props     = particle.get_properties().data();
             const Point<dim> reference = particle.get_reference_location();
             shape.evaluate(reference, inverse_h);
             if (moving_mesh_started)
@@ -166,80 +171,112 @@ namespace impm
             const double m_p = props[Props::mass];
             const double V_p = props[Props::volume];
             if (collect) // the critical time step's sums, in the same pass
-              time_step_sums->add_point(cell->active_cell_index(),
+              time_step_sums->add_point(c,
                                         m_p,
                                         V_p,
                                         reference,
                                         &props[Props::stress]);
-            SymmetricTensor<2, dim> sigma;
-            if (internal_force != InternalForce::none)
-              sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
-            if (internal_force == InternalForce::deviatoric)
-              sigma = deviator(sigma);
+            // sigma (its deviator for iMPM) as a plain matrix: the internal
+            // force is -V_p sigma grad N (eq. 7 of seed 2, eq. 14 of seed 1).
+            double sigma[dim][dim] = {};
+            if (stress_force)
+              {
+                SymmetricTensor<2, dim> s =
+                  read_symmetric_tensor<dim>(&props[Props::stress]);
+                if (internal_force == InternalForce::deviatoric)
+                  s = deviator(s);
+                for (unsigned int a = 0; a < dim; ++a)
+                  for (unsigned int b = 0; b < dim; ++b)
+                    sigma[a][b] = s[a][b];
+              }
             if (gimp != nullptr)
               {
                 // GIMP: straight into the nodal vectors (no hanging nodes).
-                evaluate_gimp(cell->active_cell_index(), particle);
+                evaluate_gimp(c, particle);
                 for (unsigned int k = 0; k < gimp_weights.n; ++k)
-                  for (unsigned int c = 0; c < dim; ++c)
+                  for (unsigned int a = 0; a < dim; ++a)
                     {
-                      const auto   i  = gimp_weights.dofs[k][c];
+                      const auto   i  = gimp_weights.dofs[k][a];
                       const double mN = m_p * gimp_weights.value[k];
                       mass(i) += mN;
-                      momentum(i) += mN * props[Props::velocity + c];
+                      momentum(i) += mN * props[Props::velocity + a];
                       if (!forces)
                         continue;
                       double div = 0;
-                      if (internal_force != InternalForce::none)
-                        for (unsigned int d = 0; d < dim; ++d)
-                          div += sigma[c][d] * gimp_weights.gradient[k][d];
-                      force(i) += mN * gravity[c] - V_p * div; // eq. 14-15
+                      for (unsigned int b = 0; b < dim; ++b)
+                        div += sigma[a][b] * gimp_weights.gradient[k][b];
+                      force(i) += mN * gravity[a] - V_p * div; // eq. 14-15
                       if (viscous_floor)
                         {
                           double g2 = 0;
-                          for (unsigned int d = 0; d < dim; ++d)
-                            g2 += gimp_weights.gradient[k][d] *
-                                  gimp_weights.gradient[k][d];
+                          for (unsigned int b = 0; b < dim; ++b)
+                            g2 += gimp_weights.gradient[k][b] *
+                                  gimp_weights.gradient[k][b];
                           viscous_diagonal(i) += 2 * viscosity * V_p * g2;
                         }
                     }
                 continue;
               }
+            // The vertex loops are innermost: contiguous, they vectorize.
+            std::array<double, n_vertices> mN;
             for (unsigned int v = 0; v < n_vertices; ++v)
               {
-                const double mN = m_p * shape.value[v];
-                m[v] += mN;
-                for (unsigned int c = 0; c < dim; ++c)
-                  {
-                    p[v][c] += mN * props[Props::velocity + c];
-                    if (!forces)
-                      continue;
-                    double div = 0; // (sigma . grad N)_c
-                    if (internal_force != InternalForce::none)
-                      for (unsigned int d = 0; d < dim; ++d)
-                        div += sigma[c][d] * shape.gradient[v][d];
-                    f[v][c] += mN * gravity[c] - V_p * div; // eq. 8 and eq. 7
-                  }
-                if (viscous_floor)
-                  {
-                    double g2 = 0;
-                    for (unsigned int d = 0; d < dim; ++d)
-                      g2 += shape.gradient[v][d] * shape.gradient[v][d];
-                    c_visc[v] += 2 * viscosity * V_p * g2;
-                  }
+                mN[v] = m_p * shape.value[v];
+                m[v] += mN[v];
               }
+            for (unsigned int a = 0; a < dim; ++a)
+              for (unsigned int v = 0; v < n_vertices; ++v)
+                p[a][v] += mN[v] * props[Props::velocity + a];
+            if (forces) // eq. 8 and eq. 7: m N g - V sigma grad N
+              for (unsigned int a = 0; a < dim; ++a)
+                {
+                  std::array<double, dim> V_sigma;
+                  for (unsigned int b = 0; b < dim; ++b)
+                    V_sigma[b] = V_p * sigma[a][b];
+                  for (unsigned int v = 0; v < n_vertices; ++v)
+                    {
+                      double div = 0;
+                      for (unsigned int b = 0; b < dim; ++b)
+                        div += V_sigma[b] * shape.gradient[b][v];
+                      f[a][v] += mN[v] * gravity[a] - div;
+                    }
+                }
+            if (viscous_floor)
+              for (unsigned int v = 0; v < n_vertices; ++v)
+                {
+                  double g2 = 0;
+                  for (unsigned int b = 0; b < dim; ++b)
+                    g2 += shape.gradient[b][v] * shape.gradient[b][v];
+                  c_visc[v] += 2 * viscosity * V_p * g2;
+                }
           }
         if (gimp != nullptr)
           continue;
+        if (!cell_constrained[j])
+          {
+            for (unsigned int v = 0; v < n_vertices; ++v)
+              for (unsigned int a = 0; a < dim; ++a)
+                {
+                  const unsigned int i = ld[v * dim + a];
+                  mass.local_element(i) += m[v];
+                  momentum.local_element(i) += p[a][v];
+                  force.local_element(i) += f[a][v];
+                  if (viscous_floor)
+                    viscous_diagonal.local_element(i) += c_visc[v];
+                }
+            continue;
+          }
+        // Hanging nodes: condensed onto their masters.
         for (unsigned int v = 0; v < n_vertices; ++v)
-          for (unsigned int c = 0; c < dim; ++c)
+          for (unsigned int a = 0; a < dim; ++a)
             {
-              const unsigned int i = grid.local_dof[v][c];
+              const unsigned int i = grid.local_dof[v][a];
               local_mass[i]        = m[v];
-              local_momentum[i]    = p[v][c];
-              local_force[i]       = f[v][c];
+              local_momentum[i]    = p[a][v];
+              local_force[i]       = f[a][v];
               local_diagonal[i]    = c_visc[v];
             }
+        dof_cell(j)->get_dof_indices(dof_indices);
         grid.hanging_node_constraints.distribute_local_to_global(local_mass,
                                                                  dof_indices,
                                                                  mass);
@@ -252,7 +289,9 @@ namespace impm
                                                                    force);
         if (viscous_floor)
           grid.hanging_node_constraints.distribute_local_to_global(
-            local_diagonal, dof_indices, viscous_diagonal);
+            local_diagonal,
+            dof_indices,
+            viscous_diagonal);
       }
     mass.compress(VectorOperation::add);
     momentum.compress(VectorOperation::add);
@@ -265,7 +304,7 @@ namespace impm
   void
   ExplicitMPM<dim>::update_grid(const double dt, const double time)
   {
-    PhaseTimer phase(timer, "grid update");
+    PhaseTimer   phase(timer, "grid update");
     unsigned int n_bad = 0;
     for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
       {
@@ -280,9 +319,9 @@ namespace impm
             // and a row sum reaches about 8 C_ii in 3D when the points lie
             // near the node's far side.
             const double m_update =
-              viscous_floor ?
-                std::max(m, 4 * dt * viscous_diagonal.local_element(k)) :
-                m;
+              viscous_floor
+                ? std::max(m, 4 * dt * viscous_diagonal.local_element(k))
+                : m;
             velocity_new.local_element(k) =
               v_old + dt * force.local_element(k) / m_update;
             if (!std::isfinite(velocity_new.local_element(k)))
@@ -315,180 +354,247 @@ namespace impm
 
   template <int dim>
   void
-  ExplicitMPM<dim>::grid_to_particles(const double dt)
+  ExplicitMPM<dim>::grid_to_particles(const double dt,
+                                      const bool   with_stress,
+                                      const bool   locate)
   {
+    // USL's stress update is timed with the G2P pass it is part of.
     PhaseTimer phase(timer, "G2P");
-    using Props                       = ParticleProperties<dim>;
-    constexpr unsigned int n_vertices = Q1Shape<dim>::n;
-    const unsigned int     n_dofs     = grid.fe.n_dofs_per_cell();
+    using Props = ParticleProperties<dim>;
+    Q1Shape<dim>    shape;
+    InvertedVolumes inverted;
+    if (locate)
+      leaving.clear();
 
-    std::vector<types::global_dof_index> dof_indices(n_dofs);
-    Q1Shape<dim>                         shape;
-
-    for (const auto &cell : grid.dof_handler.active_cell_iterators())
+    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
       {
-        if (!cell->is_locally_owned() ||
-            points.handler.n_particles_in_cell(cell) == 0)
+        const unsigned int c    = cells.owned_cells[j];
+        const auto        &cell = cells.cells[c];
+        if (points.handler.n_particles_in_cell(cell) == 0)
           continue;
-        const auto inverse_h = inverse_extents<dim>(cell);
-        cell->get_dof_indices(dof_indices);
-        std::array<std::array<double, dim>, n_vertices> v_new, dv;
-        for (unsigned int v = 0; v < n_vertices; ++v)
-          for (unsigned int c = 0; c < dim; ++c)
-            {
-              const auto i = dof_indices[grid.local_dof[v][c]];
-              v_new[v][c]  = velocity_new(i);
-              dv[v][c]     = v_new[v][c] - velocity_old(i);
-            }
+        const auto &ld        = cell_dofs[j];
+        const auto  inverse_h = inverse_extents(c);
+        const auto  v_new     = cell_values(velocity_new, ld);
+        auto        dv        = cell_values(velocity_old, ld);
+        for (unsigned int a = 0; a < dim; ++a)
+          for (unsigned int v = 0; v < n_vertices; ++v)
+            dv[a][v] = v_new[a][v] - dv[a][v];
 
-        for (auto &particle : points.handler.particles_in_cell(cell))
+        const auto range = points.handler.particles_in_cell(cell);
+        for (auto it = range.begin(); it != range.end(); ++it)
           {
-            ArrayView<double> props = particle.get_properties();
-            Tensor<1, dim>    increment, grid_velocity;
+            auto          &particle = *it;
+            double        *props    = particle.get_properties().data();
+            Tensor<1, dim> increment, grid_velocity;
+            Tensor<2, dim> velocity_gradient;
             if (gimp != nullptr)
               {
-                evaluate_gimp(cell->active_cell_index(), particle);
+                evaluate_gimp(c, particle);
                 for (unsigned int k = 0; k < gimp_weights.n; ++k)
-                  for (unsigned int c = 0; c < dim; ++c)
+                  for (unsigned int a = 0; a < dim; ++a)
                     {
-                      const auto i = gimp_weights.dofs[k][c];
-                      grid_velocity[c] +=
-                        gimp_weights.value[k] * velocity_new(i);
-                      increment[c] += gimp_weights.value[k] *
-                                      (velocity_new(i) - velocity_old(i));
+                      const auto   i = gimp_weights.dofs[k][a];
+                      const double v = velocity_new(i);
+                      grid_velocity[a] += gimp_weights.value[k] * v;
+                      increment[a] +=
+                        gimp_weights.value[k] * (v - velocity_old(i));
+                      if (with_stress)
+                        for (unsigned int b = 0; b < dim; ++b)
+                          velocity_gradient[a][b] +=
+                            v * gimp_weights.gradient[k][b];
                     }
               }
             else
               {
                 shape.evaluate(particle.get_reference_location(), inverse_h);
-                for (unsigned int v = 0; v < n_vertices; ++v)
-                  for (unsigned int c = 0; c < dim; ++c)
+                for (unsigned int a = 0; a < dim; ++a)
+                  for (unsigned int v = 0; v < n_vertices; ++v)
                     {
-                      increment[c] += shape.value[v] * dv[v][c];
-                      grid_velocity[c] += shape.value[v] * v_new[v][c];
+                      increment[a] += shape.value[v] * dv[a][v];
+                      grid_velocity[a] += shape.value[v] * v_new[a][v];
                     }
+                if (with_stress)
+                  for (unsigned int a = 0; a < dim; ++a)
+                    for (unsigned int b = 0; b < dim; ++b)
+                      for (unsigned int v = 0; v < n_vertices; ++v)
+                        velocity_gradient[a][b] +=
+                          v_new[a][v] * shape.gradient[b][v];
               }
+            // USL: the stress from the new grid velocity with the shape
+            // functions N^n of the step's start, before the point moves.
+            if (with_stress)
+              update_particle_stress(props,
+                                     velocity_gradient,
+                                     dt,
+                                     particle.get_id(),
+                                     inverted);
             // FLIP velocity and position in the new grid velocity (seed 1
             // eq. 16-17; seed 2 eq. 9).
-            for (unsigned int c = 0; c < dim; ++c)
-              props[Props::velocity + c] += increment[c];
+            for (unsigned int a = 0; a < dim; ++a)
+              props[Props::velocity + a] += increment[a];
             particle.set_location(particle.get_location() + dt * grid_velocity);
+            if (locate &&
+                !MaterialPoints<dim>::locate_in_cell(particle,
+                                                     cells.lower[c],
+                                                     cells.extents[c]))
+              leaving.push_back(it);
           }
       }
+    if (with_stress)
+      check_volumes(inverted, dt);
+  }
+
+  template <int dim>
+  inline void
+  ExplicitMPM<dim>::update_particle_stress(
+    double                     *props,
+    const Tensor<2, dim>       &velocity_gradient,
+    const double                dt,
+    const types::particle_index id,
+    InvertedVolumes            &inverted) const
+  {
+    using Props                         = ParticleProperties<dim>;
+    constexpr unsigned int n_components = Props::n_tensor_components;
+    // The strain increment dt sym(L) in the stored (unrolled) order:
+    // diagonal first, then xy, xz, yz.
+    double       de[n_components];
+    double       trace_de = 0;
+    unsigned int k        = 0;
+    for (unsigned int a = 0; a < dim; ++a, ++k)
+      {
+        de[k] = dt * velocity_gradient[a][a];
+        trace_de += de[k];
+      }
+    for (unsigned int a = 0; a < dim; ++a)
+      for (unsigned int b = a + 1; b < dim; ++b, ++k)
+        de[k] =
+          dt * (0.5 * (velocity_gradient[a][b] + velocity_gradient[b][a]));
+
+    double *stress = props + Props::stress;
+    props[Props::volume] *= 1. + trace_de;
+    if (fluid == nullptr)
+      {
+        // Rate form of the linear elastic stress (seed 2 eq. 27-28):
+        // d sigma = lambda tr(d eps) I + 2 mu d eps.
+        for (unsigned int i = 0; i < n_components; ++i)
+          stress[i] += (i < dim ? material.lambda * trace_de : 0.) +
+                       2 * material.mu * de[i];
+      }
+    else
+      {
+        // WCMPM: the pressure of the equation of state at the particle
+        // density (seed 1 eq. 19-20), the viscous stress from the strain
+        // rate (eq. 24).
+        SymmetricTensor<2, dim> sigma;
+        if (fluid->viscosity > 0)
+          sigma = fluid->deviatoric_stress(symmetrize(velocity_gradient));
+        const double p =
+          fluid->pressure(props[Props::mass] / props[Props::volume]);
+        for (unsigned int a = 0; a < dim; ++a)
+          sigma[a][a] -= p;
+        write_symmetric_tensor(sigma, stress);
+      }
+    if (!(props[Props::volume] > 0) || !std::isfinite(props[Props::volume]))
+      if (inverted.n++ == 0)
+        inverted.first = id;
   }
 
   template <int dim>
   void
-  ExplicitMPM<dim>::update_stress(const Vector &grid_velocity, const double dt)
+  ExplicitMPM<dim>::check_volumes(const InvertedVolumes &inverted,
+                                  const double           dt) const
   {
-    PhaseTimer phase(timer, "stress update");
-    using Props                       = ParticleProperties<dim>;
-    constexpr unsigned int n_vertices = Q1Shape<dim>::n;
-    const unsigned int     n_dofs     = grid.fe.n_dofs_per_cell();
+    const unsigned int n_inverted =
+      Utilities::MPI::sum(inverted.n, grid.communicator);
+    if (n_inverted == 0)
+      return;
+    const auto ids =
+      Utilities::MPI::all_gather(grid.communicator,
+                                 std::make_pair(inverted.n, inverted.first));
+    std::ostringstream message;
+    message
+      << "the volume of " << n_inverted
+      << " material point(s) is no longer positive and finite (first: id ";
+    for (const auto &[n, id] : ids)
+      if (n > 0)
+        {
+          message << id;
+          break;
+        }
+    message << ") after a step of dt = " << dt
+            << ": the step is unstable; lower the CFL number or use Scheme "
+               "= MUSL.";
+    throw RunFailure(message.str());
+  }
 
-    std::vector<types::global_dof_index> dof_indices(n_dofs);
-    Q1Shape<dim>                         shape;
-    unsigned int                         n_inverted     = 0;
-    types::particle_index                first_inverted = 0;
+  template <int dim>
+  void
+  ExplicitMPM<dim>::update_stress(const Vector &grid_velocity,
+                                  const double  dt,
+                                  const bool    locate)
+  {
+    PhaseTimer      phase(timer, "stress update");
+    Q1Shape<dim>    shape;
+    InvertedVolumes inverted;
+    if (locate)
+      leaving.clear();
 
-    for (const auto &cell : grid.dof_handler.active_cell_iterators())
+    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
       {
-        if (!cell->is_locally_owned() ||
-            points.handler.n_particles_in_cell(cell) == 0)
+        const unsigned int c    = cells.owned_cells[j];
+        const auto        &cell = cells.cells[c];
+        if (points.handler.n_particles_in_cell(cell) == 0)
           continue;
-        const auto inverse_h = inverse_extents<dim>(cell);
-        cell->get_dof_indices(dof_indices);
-        std::array<std::array<double, dim>, n_vertices> u_cell{};
+        const auto &ld        = cell_dofs[j];
+        const auto  inverse_h = inverse_extents(c);
+        std::array<std::array<double, n_vertices>, dim> u_cell{};
         if (moving_mesh_started)
-          u_cell = cell_values<dim, n_vertices>(displacement,
-                                                dof_indices,
-                                                grid.local_dof);
-        const auto v_grid = cell_values<dim, n_vertices>(grid_velocity,
-                                                         dof_indices,
-                                                         grid.local_dof);
+          u_cell = cell_values(displacement, ld);
+        const auto v_grid = cell_values(grid_velocity, ld);
 
-        for (auto &particle : points.handler.particles_in_cell(cell))
+        const auto range = points.handler.particles_in_cell(cell);
+        for (auto it = range.begin(); it != range.end(); ++it)
           {
-            ArrayView<double> props = particle.get_properties();
-            // The reference location is that of the step's start (the sort
-            // comes last), so these are the shape functions N^n.
-            shape.evaluate(particle.get_reference_location(), inverse_h);
-            if (moving_mesh_started)
-              map_gradients_to_deformed_cell<dim, n_vertices>(shape.gradient,
-                                                              u_cell);
+            auto          &particle = *it;
             Tensor<2, dim> velocity_gradient;
             if (gimp != nullptr)
               {
-                evaluate_gimp(cell->active_cell_index(), particle);
+                evaluate_gimp(c, particle);
                 for (unsigned int k = 0; k < gimp_weights.n; ++k)
-                  for (unsigned int c = 0; c < dim; ++c)
-                    for (unsigned int d = 0; d < dim; ++d)
-                      velocity_gradient[c][d] +=
-                        grid_velocity(gimp_weights.dofs[k][c]) *
-                        gimp_weights.gradient[k][d];
+                  for (unsigned int a = 0; a < dim; ++a)
+                    for (unsigned int b = 0; b < dim; ++b)
+                      velocity_gradient[a][b] +=
+                        grid_velocity(gimp_weights.dofs[k][a]) *
+                        gimp_weights.gradient[k][b];
               }
             else
-              for (unsigned int v = 0; v < n_vertices; ++v)
-                for (unsigned int c = 0; c < dim; ++c)
-                  for (unsigned int d = 0; d < dim; ++d)
-                    velocity_gradient[c][d] +=
-                      v_grid[v][c] * shape.gradient[v][d];
-
-            // Rate form of the stress (eq. 27-28) and the volumetric strain.
-            const SymmetricTensor<2, dim> strain_increment =
-              dt * symmetrize(velocity_gradient);
-            if (fluid == nullptr)
-              write_symmetric_tensor(
-                read_symmetric_tensor<dim>(&props[Props::stress]) +
-                  material.stress_increment(strain_increment),
-                &props[Props::stress]);
-            write_symmetric_tensor(read_symmetric_tensor<dim>(
-                                     &props[Props::strain]) +
-                                     strain_increment,
-                                   &props[Props::strain]);
-            props[Props::volume] *= 1. + trace(strain_increment);
-            if (fluid != nullptr)
               {
-                // WCMPM: the pressure of the equation of state at the
-                // particle density (seed 1 eq. 19-20), the viscous stress
-                // from the strain rate (eq. 24).
-                SymmetricTensor<2, dim> sigma;
-                if (fluid->viscosity > 0)
-                  sigma = fluid->deviatoric_stress(strain_increment / dt);
-                const double p =
-                  fluid->pressure(props[Props::mass] / props[Props::volume]);
-                for (unsigned int d = 0; d < dim; ++d)
-                  sigma[d][d] -= p;
-                write_symmetric_tensor(sigma, &props[Props::stress]);
+                // The reference location is that of the step's start (the
+                // sort comes last), so these are the shape functions N^n.
+                shape.evaluate(particle.get_reference_location(), inverse_h);
+                if (moving_mesh_started)
+                  map_gradients_to_deformed_cell<dim, n_vertices>(
+                    shape.gradient,
+                    u_cell);
+                for (unsigned int a = 0; a < dim; ++a)
+                  for (unsigned int b = 0; b < dim; ++b)
+                    for (unsigned int v = 0; v < n_vertices; ++v)
+                      velocity_gradient[a][b] +=
+                        v_grid[a][v] * shape.gradient[b][v];
               }
-            if (!(props[Props::volume] > 0) ||
-                !std::isfinite(props[Props::volume]))
-              if (n_inverted++ == 0)
-                first_inverted = particle.get_id();
+            update_particle_stress(particle.get_properties().data(),
+                                   velocity_gradient,
+                                   dt,
+                                   particle.get_id(),
+                                   inverted);
+            if (locate &&
+                !MaterialPoints<dim>::locate_in_cell(particle,
+                                                     cells.lower[c],
+                                                     cells.extents[c]))
+              leaving.push_back(it);
           }
       }
-    if (Utilities::MPI::sum(n_inverted, grid.communicator) > 0)
-      {
-        const auto ids =
-          Utilities::MPI::all_gather(grid.communicator,
-                                     std::make_pair(n_inverted,
-                                                    first_inverted));
-        std::ostringstream message;
-        message
-          << "the volume of "
-          << Utilities::MPI::sum(n_inverted, grid.communicator)
-          << " material point(s) is no longer positive and finite (first: id ";
-        for (const auto &[n, id] : ids)
-          if (n > 0)
-            {
-              message << id;
-              break;
-            }
-        message << ") after a step of dt = " << dt
-                << ": the step is unstable; lower the CFL number or use Scheme "
-                   "= MUSL.";
-        throw RunFailure(message.str());
-      }
+    check_volumes(inverted, dt);
   }
 
   template <int dim>
@@ -539,14 +645,14 @@ namespace impm
           update_stress(velocity_stress, dt_previous);
           particle_to_grid(/*forces=*/true);
           update_grid(dt_velocity, time);
-          grid_to_particles(dt);
+          grid_to_particles(dt, /*with_stress=*/false, /*locate=*/true);
           break;
         case StressUpdateScheme::USL:
           particle_to_grid(/*forces=*/true, /*collect=*/true);
           choose();
           update_grid(dt_velocity, time);
-          grid_to_particles(dt);
-          update_stress(velocity_new, dt);
+          // G2P and the stress from the new grid velocity in one pass.
+          grid_to_particles(dt, /*with_stress=*/true, /*locate=*/true);
           break;
         case StressUpdateScheme::MUSL:
           particle_to_grid(/*forces=*/true, /*collect=*/true);
@@ -556,12 +662,13 @@ namespace impm
           // Remap the updated particle momentum with the same N^n (eq. 48).
           particle_to_grid(/*forces=*/false);
           grid_velocity_from_momentum();
-          update_stress(velocity_stress, dt);
+          update_stress(velocity_stress, dt, /*locate=*/true);
           break;
       }
     previous_dt = dt;
+    // The last pass located the points that stayed in their cells.
     PhaseTimer phase(timer, "sort");
-    points.sort_into_cells(grid, time + dt);
+    points.relocate(grid, cells, time + dt, leaving);
     return dt;
   }
 
@@ -618,22 +725,16 @@ namespace impm
     displacement.update_ghost_values();
 
     // The points ride on the mesh: x_p = X_p + sum N u, v_p = sum N v.
-    const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
-    std::vector<types::global_dof_index> dof_indices(n_dofs);
-    Q1Shape<dim>                         shape;
-    for (const auto &cell : grid.dof_handler.active_cell_iterators())
+    Q1Shape<dim> shape;
+    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
       {
-        if (!cell->is_locally_owned() ||
-            points.handler.n_particles_in_cell(cell) == 0)
+        const unsigned int c    = cells.owned_cells[j];
+        const auto        &cell = cells.cells[c];
+        if (points.handler.n_particles_in_cell(cell) == 0)
           continue;
-        cell->get_dof_indices(dof_indices);
-        const auto u         = cell_values<dim, n_vertices>(displacement,
-                                                    dof_indices,
-                                                    grid.local_dof);
-        const auto v         = cell_values<dim, n_vertices>(mesh_velocity,
-                                                    dof_indices,
-                                                    grid.local_dof);
-        const auto inverse_h = inverse_extents<dim>(cell);
+        const auto u         = cell_values(displacement, cell_dofs[j]);
+        const auto v         = cell_values(mesh_velocity, cell_dofs[j]);
+        const auto inverse_h = inverse_extents(c);
         for (auto &particle : points.handler.particles_in_cell(cell))
           {
             ArrayView<double> props = particle.get_properties();
@@ -647,8 +748,8 @@ namespace impm
             for (unsigned int w = 0; w < n_vertices; ++w)
               for (unsigned int c = 0; c < dim; ++c)
                 {
-                  x[c] += shape.value[w] * u[w][c];
-                  props[Props::velocity + c] += shape.value[w] * v[w][c];
+                  x[c] += shape.value[w] * u[c][w];
+                  props[Props::velocity + c] += shape.value[w] * v[c][w];
                 }
             particle.set_location(x);
           }

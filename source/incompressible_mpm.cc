@@ -4,16 +4,15 @@
 
 #include <impm/exceptions.h>
 #include <impm/incompressible_mpm.h>
-#include <impm/phase_timer.h>
-
-#include <optional>
 #include <impm/particle_properties.h>
+#include <impm/phase_timer.h>
 #include <impm/shape_functions.h>
 
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 namespace impm
@@ -73,8 +72,8 @@ namespace impm
   IncompressibleMPM<dim>::parse_parameters(ParameterHandler &prm)
   {
     prm.enter_subsection("Incompressible");
-    pic_fraction                 = prm.get_double("PIC fraction");
-    hourglass.alpha              = prm.get_double("Hourglass damping");
+    pic_fraction     = prm.get_double("PIC fraction");
+    hourglass.alpha  = prm.get_double("Hourglass damping");
     advected_surface = prm.get("Free surface") == "advected level set";
     const std::string alpha_text = prm.get("Hourglass damping");
     prm.leave_subsection();
@@ -94,9 +93,9 @@ namespace impm
                                             MaterialPoints<dim>       &points,
                                             ExplicitMPM<dim>          &mpm,
                                             const NewtonianFluid<dim> &fluid,
-                                            const Tensor<1, dim> &gravity,
-                                            CellTable<dim>       &table,
-                                            LevelSet<dim>        &level_set)
+                                            const Tensor<1, dim>      &gravity,
+                                            CellTable<dim>            &table,
+                                            LevelSet<dim> &level_set)
       : table(table)
       , level_set(level_set)
       , grid(grid)
@@ -107,11 +106,11 @@ namespace impm
   {
     pressure_problem.boundary_types = grid.boundary_types;
     if (fluid.surface_tension > 0) // eq. 42: p_fs = p_air + gamma kappa
-      pressure_problem.surface_pressure =
-        [this](const unsigned int f, const int a, const double theta) {
-          return this->fluid.surface_tension *
-                 curvature.at_crossing(f, a, theta);
-        };
+      pressure_problem.surface_pressure = [this](const unsigned int f,
+                                                 const int          a,
+                                                 const double       theta) {
+        return this->fluid.surface_tension * curvature.at_crossing(f, a, theta);
+      };
   }
 
   template <int dim>
@@ -144,7 +143,7 @@ namespace impm
   IncompressibleMPM<dim>::update_free_surface()
   {
     update_dof_cache();
-    Timer timer;
+    Timer                     timer;
     std::optional<PhaseTimer> phase;
     phase.emplace(mpm.timer, "level set");
     if (!advected_surface || !surface_initialized)
@@ -176,9 +175,9 @@ namespace impm
     using Props = ParticleProperties<dim>;
     // The acceleration: |g|, or the last step's largest, whichever is more
     // (at a dam break's foot the pressure accelerates the water at ~2 g).
-    const double g = std::max(gravity.norm(), largest_acceleration);
-    double       dt_adv   = std::numeric_limits<double>::infinity();
-    double       h_min    = std::numeric_limits<double>::infinity();
+    const double g      = std::max(gravity.norm(), largest_acceleration);
+    double       dt_adv = std::numeric_limits<double>::infinity();
+    double       h_min  = std::numeric_limits<double>::infinity();
     for (const auto &cell : grid.get_triangulation().active_cell_iterators())
       {
         if (!cell->is_locally_owned() ||
@@ -196,15 +195,16 @@ namespace impm
         double h = cell->extent_in_direction(0);
         for (unsigned int d = 1; d < dim; ++d)
           h = std::min(h, cell->extent_in_direction(d));
-        h_min           = std::min(h_min, h);
-        const double v  = std::sqrt(v2);
-        const double dt = g > 0 ? (std::sqrt(v2 + 2 * g * cfl * h) - v) / g :
-                                  (v > 0 ? cfl * h / v :
-                                           std::numeric_limits<double>::infinity());
+        h_min          = std::min(h_min, h);
+        const double v = std::sqrt(v2);
+        const double dt =
+          g > 0
+            ? (std::sqrt(v2 + 2 * g * cfl * h) - v) / g
+            : (v > 0 ? cfl * h / v : std::numeric_limits<double>::infinity());
         dt_adv = std::min(dt_adv, dt);
       }
-    dt_adv = Utilities::MPI::min(dt_adv, grid.communicator);
-    h_min  = Utilities::MPI::min(h_min, grid.communicator);
+    dt_adv                    = Utilities::MPI::min(dt_adv, grid.communicator);
+    h_min                     = Utilities::MPI::min(h_min, grid.communicator);
     const double dt_viscous   = cfl * fluid.viscous_time_step(h_min);
     const double dt_capillary = cfl * fluid.capillary_time_step(h_min);
     double       dt           = dt_adv;
@@ -243,10 +243,10 @@ namespace impm
   void
   IncompressibleMPM<dim>::nodal_pressure_gradient(Vector &grad)
   {
-    const auto  &p        = pressure_problem.pressure;
-    const auto  &phi      = level_set.phi;
-    const auto  &type     = level_set.type;
-    const auto   ghost_of = [&](const unsigned int fluid_cell,
+    const auto &p        = pressure_problem.pressure;
+    const auto &phi      = level_set.phi;
+    const auto &type     = level_set.type;
+    const auto  ghost_of = [&](const unsigned int fluid_cell,
                               const unsigned int air_cell) {
       // eq. 40: p_G = (p_fs + (theta - 1) p_F) / theta
       const double t =
@@ -273,10 +273,9 @@ namespace impm
               if (pressure_problem.air_behind(f->boundary_id))
                 {
                   const double p_ghost = // theta = 1/2
-                    2 * pressure_problem.surface_pressure_at(c, -1, 0.5) -
-                    p[c];
-                  g = (f->upper ? p_ghost - p[c] : p[c] - p_ghost) /
-                      f->distance;
+                    2 * pressure_problem.surface_pressure_at(c, -1, 0.5) - p[c];
+                  g =
+                    (f->upper ? p_ghost - p[c] : p[c] - p_ghost) / f->distance;
                 }
               // A solid wall: grad p . n = 0 on it (section 4.3).
             }
@@ -376,8 +375,8 @@ namespace impm
         v.zero_out_ghost_values();
         for (unsigned int k = 0; k < v.locally_owned_size(); ++k)
           if (weight.local_element(k) > 0 &&
-              (pass == 0 ? !(fluid_node.local_element(k) > 0) :
-                           !(m.local_element(k) > 0) &&
+              (pass == 0 ? !(fluid_node.local_element(k) > 0)
+                         : !(m.local_element(k) > 0) &&
                              !(fluid_node.local_element(k) > 0)))
             v.local_element(k) =
               gradient.local_element(k) / weight.local_element(k);
@@ -393,15 +392,16 @@ namespace impm
   IncompressibleMPM<dim>::velocity_at(const unsigned int c,
                                       const Point<dim>  &x) const
   {
-    const int          found = table.find_near(c, x);
-    const unsigned int k     = found >= 0 ? found : c;
+    const int                              found = table.find_near(c, x);
+    const unsigned int                     k     = found >= 0 ? found : c;
     std::array<std::array<double, 2>, dim> w;
     for (unsigned int d = 0; d < dim; ++d)
       {
         // Outside the neighbourhood: the nearest point of the own cell.
         const double xi =
-          std::min(1., std::max(0., (x[d] - table.lower[k][d]) /
-                                      table.extents[k][d]));
+          std::min(1.,
+                   std::max(0.,
+                            (x[d] - table.lower[k][d]) / table.extents[k][d]));
         w[d] = {{1 - xi, xi}};
       }
     Tensor<1, dim> u;
@@ -451,9 +451,9 @@ namespace impm
               v_new[vertex][d] = mpm.velocity_new(i);
               dv[vertex][d]    = v_new[vertex][d] - mpm.velocity_old(i);
             }
-        const double p_cell = level_set.type[c] == CellType::fluid ?
-                                pressure_problem.pressure[c] :
-                                0.;
+        const double p_cell = level_set.type[c] == CellType::fluid
+                                ? pressure_problem.pressure[c]
+                                : 0.;
         for (auto &particle : points.handler.particles_in_cell(cell))
           {
             ArrayView<double> props = particle.get_properties();
@@ -487,7 +487,7 @@ namespace impm
                       if (viscous)
                         for (unsigned int e = 0; e < dim; ++e)
                           velocity_gradient[d][e] +=
-                            v_new[vertex][d] * shape.gradient[vertex][e];
+                            v_new[vertex][d] * shape.gradient[e][vertex];
                     }
               }
             // PIC/FLIP blend (eq. 54-55).
@@ -540,12 +540,12 @@ namespace impm
         std::ostringstream moved;
         moved << std::setprecision(3) << largest_move;
         throw RunFailure(
-        "a material point moved " + moved.str() +
-        " cells in one step of dt = " + Utilities::to_string(dt) +
-        " s: the step is beyond a stability limit of iMPM (advection, "
-        "viscosity or capillary waves; the run's last line names the limits) "
-        "and the flow has become unstable; lower Time stepping/Fixed time "
-        "step or the CFL number.");
+          "a material point moved " + moved.str() +
+          " cells in one step of dt = " + Utilities::to_string(dt) +
+          " s: the step is beyond a stability limit of iMPM (advection, "
+          "viscosity or capillary waves; the run's last line names the limits) "
+          "and the flow has become unstable; lower Time stepping/Fixed time "
+          "step or the CFL number.");
       }
   }
 
@@ -556,9 +556,9 @@ namespace impm
   {
     Timer timer;
     update_dof_cache();
-    mpm.internal_force = fluid.viscosity > 0 ?
-                           ExplicitMPM<dim>::InternalForce::deviatoric :
-                           ExplicitMPM<dim>::InternalForce::none;
+    mpm.internal_force = fluid.viscosity > 0
+                           ? ExplicitMPM<dim>::InternalForce::deviatoric
+                           : ExplicitMPM<dim>::InternalForce::none;
     mpm.viscosity      = fluid.viscosity;
     // 1-2: P2G and v* (eq. 26).
     mpm.particle_to_grid(/*forces=*/true);
@@ -620,7 +620,7 @@ namespace impm
         {
           const double ratio    = std::sqrt(after_2 / before_2);
           last_divergence_ratio = ratio;
-          divergence_ratio_max = std::max(divergence_ratio_max, ratio);
+          divergence_ratio_max  = std::max(divergence_ratio_max, ratio);
           divergence_ratio_sum += ratio;
           ++n_divergence_ratios;
         }
@@ -641,7 +641,7 @@ namespace impm
     }
     {
       PhaseTimer phase(mpm.timer, "sort");
-      points.sort_into_cells(grid, time + dt_taken);
+      points.sort_into_cells(grid, table, time + dt_taken);
     }
     if (advected_surface)
       {
@@ -679,7 +679,7 @@ namespace impm
     for (unsigned int c = 0; c < table.n_cells(); ++c)
       {
         const double band = 0.5 * *std::min_element(table.extents[c].begin(),
-                                                     table.extents[c].end());
+                                                    table.extents[c].end());
         level_set.phi[c] =
           std::max(particle_surface.phi[c] - band,
                    std::min(particle_surface.phi[c] + band, level_set.phi[c]));
@@ -739,7 +739,8 @@ namespace impm
         moved << std::setprecision(3) << speed * dt;
         throw RunFailure(
           "after the pressure solve the grid velocity would carry material "
-          "points across " + moved.str() + " cells in the step of dt = " +
+          "points across " +
+          moved.str() + " cells in the step of dt = " +
           Utilities::to_string(dt) + " s (the step was chosen for " +
           Utilities::to_string(shorten_to_cfl) +
           "): the pressure has blown up and the flow is unstable.");

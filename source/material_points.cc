@@ -105,11 +105,6 @@ namespace impm
     handler.initialize(grid.get_triangulation(),
                        grid.mapping,
                        Props::n_properties);
-    handler.signals.particle_lost.connect(
-      [this](const typename Particles::ParticleIterator<dim> &particle,
-             const typename Triangulation<dim>::active_cell_iterator &) {
-        lost_points.push_back({particle->get_id(), particle->get_location()});
-      });
   }
 
   template <int dim>
@@ -276,39 +271,161 @@ namespace impm
   template <int dim>
   void
   MaterialPoints<dim>::sort_into_cells(const BackgroundGrid<dim> &grid,
+                                       CellTable<dim>            &table,
                                        const double               time)
   {
-    lost_points.clear();
-    handler.sort_particles_into_subdomains_and_cells();
-
-    std::ostringstream failure;
-    unsigned long long removed = 0;
-    for (const LostPoint &lost : lost_points)
+    // On the Cartesian grid a point's reference location is (x - lower) /
+    // extent, and a point that left its cell is in one of the cells that
+    // share a vertex with it (the time step keeps it within a cell). This
+    // replaces the mapping inversions of ParticleHandler's general sort
+    // (sort_particles_into_subdomains_and_cells), which bounded the step.
+    table.update(grid.get_triangulation());
+    std::vector<particle_iterator> leaving;
+    for (const unsigned int c : table.owned_cells)
       {
-        if (!grid.box_contains(lost.location))
-          {
-            const unsigned int face = grid.exit_face(lost.location);
-            if (grid.boundary_types[face] == BoundaryType::open)
-              {
-                ++removed;
-                continue;
-              }
-            failure << "material point " << lost.id << " at (" << lost.location
-                    << ") left the domain through the "
-                    << BackgroundGrid<dim>::face_name(face)
-                    << " boundary (type '"
-                    << boundary_type_name(grid.boundary_types[face])
-                    << "', only 'open' lets material out) at time " << time
-                    << ". ";
-          }
-        else
-          failure
-            << "material point " << lost.id << " at (" << lost.location
-            << ") moved more than one cell beyond its rank's region at time "
-            << time << "; reduce the time step. ";
+        const auto &cell = table.cells[c];
+        if (handler.n_particles_in_cell(cell) == 0)
+          continue;
+        const auto range = handler.particles_in_cell(cell);
+        for (auto p = range.begin(); p != range.end(); ++p)
+          if (!locate_in_cell(*p, table.lower[c], table.extents[c]))
+            leaving.push_back(p);
       }
-    n_removed_total += Utilities::MPI::sum(removed, grid.communicator);
+    relocate(grid, table, time, leaving);
+  }
 
+  template <int dim>
+  void
+  MaterialPoints<dim>::relocate(const BackgroundGrid<dim>      &grid,
+                                const CellTable<dim>           &table,
+                                const double                    time,
+                                std::vector<particle_iterator> &leaving)
+  {
+    lost_points.clear();
+    std::ostringstream failure;
+    struct Move
+    {
+      unsigned int cell; // CellTable index of the new cell
+      std::size_t  data; // offset of id, location and properties in buffer
+    };
+    std::vector<Move>   moves;
+    std::vector<double> buffer; // id, location, properties per moved point
+    std::map<unsigned int, std::vector<double>> to_rank;
+    const unsigned int n_data = 1 + dim + Props::n_properties;
+    const auto         pack   = [&](std::vector<double>     &out,
+                          const particle_iterator &p) {
+      out.push_back(static_cast<double>(p->get_id()));
+      const Point<dim> &x = p->get_location();
+      for (unsigned int d = 0; d < dim; ++d)
+        out.push_back(x[d]);
+      const auto props = p->get_properties();
+      out.insert(out.end(), props.begin(), props.end());
+    };
+
+    for (const particle_iterator &p : leaving)
+      {
+        {
+          const Point<dim>  &x = p->get_location();
+          const unsigned int c = p->get_surrounding_cell()->active_cell_index();
+          int                k = table.find_near(c, x);
+          // Rarely farther (a fixed time step, a coarse cell beside fine
+          // ones): the cells around the cells around it.
+          for (auto n = table.vertex_neighbors_begin(c);
+               k < 0 && n != table.vertex_neighbors_end(c);
+               ++n)
+            k = table.find_near(*n, x);
+          if (k >= 0 && table.owned[k])
+            {
+              moves.push_back({static_cast<unsigned int>(k), buffer.size()});
+              pack(buffer, p);
+            }
+          else if (k >= 0 && table.relevant[k])
+            {
+              // A ghost cell: the point goes to its owner, with the cell.
+              auto      &out = to_rank[table.cells[k]->subdomain_id()];
+              const auto id  = table.cells[k]->id().template to_binary<dim>();
+              out.insert(out.end(), id.begin(), id.end());
+              pack(out, p);
+            }
+          else if (!grid.box_contains(x))
+            {
+              const unsigned int face = grid.exit_face(x);
+              if (grid.boundary_types[face] != BoundaryType::open)
+                failure << "material point " << p->get_id() << " at (" << x
+                        << ") left the domain through the "
+                        << BackgroundGrid<dim>::face_name(face)
+                        << " boundary (type '"
+                        << boundary_type_name(grid.boundary_types[face])
+                        << "', only 'open' lets material out) at time " << time
+                        << ". ";
+              else
+                lost_points.push_back({p->get_id(), x});
+            }
+          else
+            failure << "material point " << p->get_id() << " at (" << x
+                    << ") moved more than one cell beyond "
+                    << (k >= 0 ? "its rank's region" : "its cell")
+                    << " at time " << time << "; reduce the time step. ";
+        }
+      }
+
+    // Collective (it updates the counts) even with nothing to remove.
+    handler.remove_particles(leaving);
+    const auto insert = [&](const unsigned int c, const double *data) {
+      Point<dim> x, xi;
+      for (unsigned int d = 0; d < dim; ++d)
+        {
+          x[d]  = data[1 + d];
+          xi[d] = (x[d] - table.lower[c][d]) / table.extents[c][d];
+        }
+      handler.insert_particle(x,
+                              xi,
+                              static_cast<types::particle_index>(data[0]),
+                              table.cells[c],
+                              ArrayView<const double>(data + 1 + dim,
+                                                      Props::n_properties));
+    };
+    for (const Move &m : moves)
+      insert(m.cell, buffer.data() + m.data);
+    if (Utilities::MPI::n_mpi_processes(grid.communicator) > 1)
+      {
+        const auto received =
+          Utilities::MPI::some_to_some(grid.communicator, to_rank);
+        constexpr unsigned int n_id = 4; // CellId::to_binary<dim>()
+        for (const auto &[rank, data] : received)
+          for (std::size_t i = 0; i + n_id + n_data <= data.size();
+               i += n_id + n_data)
+            {
+              CellId::binary_type binary;
+              for (unsigned int j = 0; j < n_id; ++j)
+                binary[j] = static_cast<unsigned int>(data[i + j]);
+              const auto cell =
+                grid.get_triangulation().create_cell_iterator(CellId(binary));
+              insert(cell->active_cell_index(), data.data() + i + n_id);
+            }
+      }
+    handler.update_cached_numbers();
+
+    // A moved point's data go to whichever slot of the property pool was
+    // free, so the data of a cell's points scatter over memory as points
+    // move, and the particle loops slow down (2.7 times after 100 steps of
+    // benchmarks/explicit_3d.prm). ParticleHandler's own sort stores every
+    // cell's points contiguously again (PropertyPool::sort_memory_slots);
+    // it costs about one step, so it runs once a quarter of the points moved.
+    // (Counted over all ranks: a checkpoint restores the count, so that a
+    // resumed run compacts at the same steps.)
+    moved_since_compaction +=
+      Utilities::MPI::sum(static_cast<unsigned long long>(leaving.size()),
+                          grid.communicator);
+    if (moved_since_compaction > 0.25 * handler.n_global_particles())
+      {
+        handler.sort_particles_into_subdomains_and_cells();
+        moved_since_compaction = 0;
+      }
+
+    n_removed_total +=
+      Utilities::MPI::sum(static_cast<unsigned long long>(lost_points.size()),
+                          grid.communicator);
     const std::vector<std::string> messages =
       Utilities::MPI::all_gather(grid.communicator, failure.str());
     std::string all;

@@ -2,8 +2,8 @@
 #include <deal.II/base/utilities.h>
 
 #include <impm/exceptions.h>
-#include <impm/particle_properties.h>
 #include <impm/fluid_postprocessors.h>
+#include <impm/particle_properties.h>
 #include <impm/postprocessors.h>
 
 #include <limits>
@@ -75,9 +75,10 @@ namespace impm
               0.5 * m * props[Props::velocity + d] * props[Props::velocity + d];
             v[2 + d] += m * props[Props::velocity + d];
           }
-        v[1] += 0.5 * props[Props::volume] *
-                (read_symmetric_tensor<dim>(&props[Props::stress]) *
-                 read_symmetric_tensor<dim>(&props[Props::strain]));
+        if (state.material != nullptr)
+          v[1] += props[Props::volume] *
+                  state.material->strain_energy_density(
+                    read_symmetric_tensor<dim>(&props[Props::stress]));
       }
     Utilities::MPI::sum(v, state.grid.communicator, v);
     return v;
@@ -121,11 +122,11 @@ namespace impm
     while (in >> id)
       tracked_ids.push_back(id);
     if (tracked_ids.size() != requested.size())
-      throw InputError("the checkpoint tracks " +
-                       std::to_string(tracked_ids.size()) +
-                       " points for Postprocess/Point displacement/Points, "
-                       "this run gives " + std::to_string(requested.size()) +
-                       "; resume with the same Points.");
+      throw InputError(
+        "the checkpoint tracks " + std::to_string(tracked_ids.size()) +
+        " points for Postprocess/Point displacement/Points, "
+        "this run gives " +
+        std::to_string(requested.size()) + "; resume with the same Points.");
   }
 
   template <int dim>

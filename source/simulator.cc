@@ -122,9 +122,10 @@ namespace impm
     gravity = g;
 
     const std::string method_name = prm.get("Method");
-    method = method_name == "iMPM" ?
-               Method::iMPM :
-               (method_name == "WCMPM" ? Method::WCMPM : Method::explicit_mpm);
+    method =
+      method_name == "iMPM"
+        ? Method::iMPM
+        : (method_name == "WCMPM" ? Method::WCMPM : Method::explicit_mpm);
     prm.enter_subsection("Material");
     const std::string model = prm.get("Model");
     prm.leave_subsection();
@@ -140,7 +141,8 @@ namespace impm
                        " needs Dimension = 2 or 3, not 1.");
     if (fluid_method && stability_analysis_mode)
       throw InputError("Mode = stability analysis needs Method = explicit, "
-                       "not " + method_name + ".");
+                       "not " +
+                       method_name + ".");
 
     grid.parse_parameters(prm);
     adaptive.parse_parameters(prm);
@@ -153,9 +155,9 @@ namespace impm
         time_stepping.scheme == "moving mesh" && !stability_analysis_mode)
       throw InputError(
         "Checkpoint/" +
-        std::string(checkpoint.resume ? "Resume = true" :
-                                        "Interval = " +
-                                          std::to_string(checkpoint.interval)) +
+        std::string(checkpoint.resume
+                      ? "Resume = true"
+                      : "Interval = " + std::to_string(checkpoint.interval)) +
         " is not available with Time stepping/Scheme = moving mesh (the "
         "moved grid is not checkpointed): use Interval = 0 and Resume = "
         "false, or Scheme = USL, USF or MUSL.");
@@ -165,10 +167,9 @@ namespace impm
       {
         fluid.parse_parameters(prm);
         // The acoustic stand-in: wave modulus rho_0 c^2, sound speed c.
-        acoustic.density        = fluid.density;
-        acoustic.lambda         = fluid.density * fluid.sound_speed *
-                                  fluid.sound_speed;
-        acoustic.mu             = 0;
+        acoustic.density = fluid.density;
+        acoustic.lambda = fluid.density * fluid.sound_speed * fluid.sound_speed;
+        acoustic.mu     = 0;
         acoustic.youngs_modulus = acoustic.lambda;
         material.density        = fluid.density;
       }
@@ -182,8 +183,7 @@ namespace impm
           throw InputError("Material points/Interpolation = GIMP needs a "
                            "grid without hanging nodes: Grid/Static "
                            "refinement/Levels must be 0, not " +
-                           std::to_string(grid.static_refinement_levels) +
-                           ".");
+                           std::to_string(grid.static_refinement_levels) + ".");
         if (method == Method::WCMPM && time_stepping.fixed_time_step == 0 &&
             time_stepping.formula != CriticalTimeStepFormula::original)
           throw InputError("Material points/Interpolation = GIMP with Method "
@@ -205,29 +205,36 @@ namespace impm
     if (adaptive.enabled)
       {
         const std::string why =
-          dim == 1 ?
-            "Dimension = 1 (a serial grid; use Static refinement)" :
-            (points.gimp ?
-               "Material points/Interpolation = GIMP (its node lattice "
-               "needs a grid without hanging nodes)" :
-               (time_stepping.scheme == "moving mesh" ?
-                  "Time stepping/Scheme = moving mesh (the grid moves with "
-                  "the points)" :
-                  (stability_analysis_mode ?
-                     "Mode = stability analysis" :
-                     (adaptive.criterion ==
-                          AdaptiveRefinement<dim>::Criterion::free_surface &&
-                        !fluid_method ?
-                      "Method = explicit (no free surface: use Criterion = "
-                      "material)" :
-                      ""))));
+          dim == 1
+            ? "Dimension = 1 (a serial grid; use Static refinement)"
+            : (points.gimp
+                 ? "Material points/Interpolation = GIMP (its node lattice "
+                   "needs a grid without hanging nodes)"
+                 : (time_stepping.scheme == "moving mesh"
+                      ? "Time stepping/Scheme = moving mesh (the grid moves "
+                        "with "
+                        "the points)"
+                      : (stability_analysis_mode
+                           ? "Mode = stability analysis"
+                           : (adaptive.criterion ==
+                                    AdaptiveRefinement<
+                                      dim>::Criterion::free_surface &&
+                                  !fluid_method
+                                ? "Method = explicit (no free surface: use "
+                                  "Criterion = "
+                                  "material)"
+                                : ""))));
         if (!why.empty())
           throw InputError(
             "Grid/Adaptive refinement/Enabled = true does not go with " + why +
             ".");
       }
-    mpm = std::make_unique<ExplicitMPM<dim>>(
-      grid, points, method == Method::WCMPM ? acoustic : material, gravity);
+    mpm        = std::make_unique<ExplicitMPM<dim>>(grid,
+                                             cells,
+                                             points,
+                                             method == Method::WCMPM ? acoustic
+                                                                            : material,
+                                             gravity);
     mpm->timer = &timer;
     if (method == Method::WCMPM)
       mpm->fluid = &fluid;
@@ -235,8 +242,13 @@ namespace impm
       mpm->gimp = &gimp;
     if (method == Method::iMPM)
       {
-        impm = std::make_unique<IncompressibleMPM<dim>>(
-          grid, points, *mpm, fluid, gravity, cells, level_set);
+        impm = std::make_unique<IncompressibleMPM<dim>>(grid,
+                                                        points,
+                                                        *mpm,
+                                                        fluid,
+                                                        gravity,
+                                                        cells,
+                                                        level_set);
         impm->parse_parameters(prm);
         if (time_stepping.fixed_time_step == 0)
           impm->shorten_to_cfl = time_stepping.cfl_number;
@@ -300,15 +312,16 @@ namespace impm
   Simulator<dim>::state() const
   {
     SimulationState<dim> s{grid, points, time};
+    if (method == Method::explicit_mpm)
+      s.material = &material;
     s.dt         = dt;
     s.nodal_mass = &mpm->mass;
     if (method != Method::explicit_mpm)
       {
         s.cells     = &cells;
         s.level_set = &level_set;
-        s.pressure  = method == Method::iMPM ?
-                        &impm->pressure_problem.pressure :
-                        &cell_pressure;
+        s.pressure  = method == Method::iMPM ? &impm->pressure_problem.pressure
+                                             : &cell_pressure;
       }
     if (impm)
       {
@@ -342,10 +355,10 @@ namespace impm
       return;
     TimerOutput::Scope phase(timer, "refinement");
     // At the set-up, one level per pass, each on points seeded anew.
-    const unsigned int passes = initial && adaptive.enabled ?
-                                  std::max(adaptive.maximum_level,
-                                           grid.static_refinement_levels) :
-                                  1;
+    const unsigned int passes =
+      initial && adaptive.enabled
+        ? std::max(adaptive.maximum_level, grid.static_refinement_levels)
+        : 1;
     for (unsigned int pass = 0; pass < passes; ++pass)
       {
         bool flagged = false;
@@ -368,7 +381,8 @@ namespace impm
                                         (initial ? 1.0 : 1.1)))
           break;
         if (!flagged)
-          for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+          for (const auto &cell :
+               grid.get_triangulation().active_cell_iterators())
             {
               cell->clear_refine_flag();
               cell->clear_coarsen_flag();
@@ -386,7 +400,7 @@ namespace impm
         if (initial && flagged)
           points.seed(grid, material.density);
         else if (flagged)
-          adaptive.split_and_merge(grid, points, time);
+          adaptive.split_and_merge(grid, cells, points, time);
         mpm->reinit_nodal_fields();
         update_cell_fields();
       }
@@ -508,13 +522,13 @@ namespace impm
     const auto n_particles = points.handler.n_global_particles();
     if (root)
       progress_stream << "impm: " << dim << "D "
-                      << (method == Method::iMPM ?
-                            std::string("iMPM") :
-                            (method == Method::WCMPM ?
-                               "WCMPM (" + time_stepping.scheme + ")" :
-                               "explicit MPM (" + time_stepping.scheme + ")"))
-                      << ", " << n_particles
-                      << " material points, "
+                      << (method == Method::iMPM
+                            ? std::string("iMPM")
+                            : (method == Method::WCMPM
+                                 ? "WCMPM (" + time_stepping.scheme + ")"
+                                 : "explicit MPM (" + time_stepping.scheme +
+                                     ")"))
+                      << ", " << n_particles << " material points, "
                       << grid.get_triangulation().n_global_active_cells()
                       << " cells, "
                       << Utilities::MPI::n_mpi_processes(communicator)
@@ -540,7 +554,7 @@ namespace impm
     double       next_progress_t = 0.05 * end_time;
     while (next_progress_t <= time)
       next_progress_t += 0.05 * end_time;
-    const double time_tolerance  = 1e-12 * end_time;
+    const double time_tolerance = 1e-12 * end_time;
 
     while (time < end_time - time_tolerance)
       {
@@ -552,12 +566,12 @@ namespace impm
           if (method == Method::iMPM)
             {
               TimeStepLimit limit = TimeStepLimit::fixed;
-              step_size           = time_stepping.fixed_time_step > 0 ?
-                                      time_stepping.fixed_time_step :
-                                      impm->stable_time_step(
-                                        time_stepping.cfl_number,
-                                        time_stepping.maximum_time_step,
-                                        limit);
+              step_size =
+                time_stepping.fixed_time_step > 0
+                  ? time_stepping.fixed_time_step
+                  : impm->stable_time_step(time_stepping.cfl_number,
+                                           time_stepping.maximum_time_step,
+                                           limit);
               ++limit_counts[static_cast<unsigned int>(limit)];
             }
           else
@@ -635,8 +649,7 @@ namespace impm
               progress_stream << "impm: checkpoint of step " << step
                               << " (t = " << time
                               << " s, the start of the failed step) written to "
-                              << output_directory << "/checkpoint"
-                              << std::endl;
+                              << output_directory << "/checkpoint" << std::endl;
             throw;
           }
         time += dt;
@@ -671,10 +684,11 @@ namespace impm
             line << "step " << step << "  t = " << std::setprecision(4) << time
                  << " / " << end_time << " s  dt = " << std::setprecision(3)
                  << dt << "  solver it. "
-                 << (impm ? std::to_string(impm->pressure_problem.last_iterations) :
-                            std::string("-"))
-                 << "  particles "
-                 << points.handler.n_global_particles() << "  cells "
+                 << (impm
+                       ? std::to_string(impm->pressure_problem.last_iterations)
+                       : std::string("-"))
+                 << "  particles " << points.handler.n_global_particles()
+                 << "  cells "
                  << grid.get_triangulation().n_global_active_cells()
                  << "  wall " << format_seconds(elapsed) << "  left "
                  << format_seconds(left);
@@ -691,14 +705,14 @@ namespace impm
     std::ostringstream pressure_summary;
     if (impm)
       {
-        const auto  &pp        = impm->pressure_problem;
-        const double assembly  = Utilities::MPI::max(pp.assembly_time, communicator);
-        const double setup     = Utilities::MPI::max(pp.setup_time, communicator);
-        const double cg        = Utilities::MPI::max(pp.cg_time, communicator);
+        const auto  &pp = impm->pressure_problem;
+        const double assembly =
+          Utilities::MPI::max(pp.assembly_time, communicator);
+        const double setup = Utilities::MPI::max(pp.setup_time, communicator);
+        const double cg    = Utilities::MPI::max(pp.cg_time, communicator);
         const double level_set_wall =
           Utilities::MPI::max(impm->level_set_time, communicator);
-        const double per_cell =
-          1e6 / std::max<double>(pp.total_fluid_cells, 1);
+        const double per_cell = 1e6 / std::max<double>(pp.total_fluid_cells, 1);
         pressure_summary
           << "impm: pressure solve: " << pp.n_solves << " solves of "
           << std::setprecision(3)
@@ -706,28 +720,30 @@ namespace impm
           << " fluid cells on average, "
           << static_cast<double>(pp.total_iterations) /
                std::max(pp.n_solves, 1u)
-          << " CG iterations on average, "
-          << (assembly + setup + cg) * per_cell
+          << " CG iterations on average, " << (assembly + setup + cg) * per_cell
           << " us per fluid cell (assembly " << assembly * per_cell
-          << ", preconditioner " << setup * per_cell << ", CG "
-          << cg * per_cell << "), preconditioner set up " << pp.n_setups
-          << " times; level set " << level_set_wall * per_cell
-          << " us per fluid cell; " << std::setprecision(2)
-          << 100 * (assembly + setup + cg) / std::max(stepping_wall_time, 1e-300)
+          << ", preconditioner " << setup * per_cell << ", CG " << cg * per_cell
+          << "), preconditioner set up " << pp.n_setups << " times; level set "
+          << level_set_wall * per_cell << " us per fluid cell; "
+          << std::setprecision(2)
+          << 100 * (assembly + setup + cg) /
+               std::max(stepping_wall_time, 1e-300)
           << "% of the run in the pressure solve. Time step limited by";
         if (impm->n_shortened_steps > 0)
           pressure_summary << " (" << impm->n_shortened_steps
                            << " shortened after the pressure solve, where "
                               "points would cross more than a cell)";
-        const unsigned long long n_steps = std::max<unsigned long long>(step, 1);
+        const unsigned long long n_steps =
+          std::max<unsigned long long>(step, 1);
         bool first = true;
         for (unsigned int l = 0; l < limit_counts.size(); ++l)
           if (limit_counts[l] > 0)
             {
-              pressure_summary << (first ? " " : ", ")
-                               << time_step_limit_name(static_cast<TimeStepLimit>(l))
-                               << " in " << std::setprecision(3)
-                               << 100. * limit_counts[l] / n_steps << "%";
+              pressure_summary
+                << (first ? " " : ", ")
+                << time_step_limit_name(static_cast<TimeStepLimit>(l)) << " in "
+                << std::setprecision(3) << 100. * limit_counts[l] / n_steps
+                << "%";
               first = false;
             }
         pressure_summary << " of the steps. Interior divergence after the "
@@ -772,8 +788,7 @@ namespace impm
         if (checkpoint.n_written > 0)
           progress_stream << "impm: " << checkpoint.n_written
                           << " checkpoints written to " << output_directory
-                          << "/checkpoint, the last "
-                          << std::setprecision(3)
+                          << "/checkpoint, the last " << std::setprecision(3)
                           << checkpoint.last_size / 1e6 << " MB in "
                           << format_seconds(checkpoint.last_write_time)
                           << std::endl;

@@ -126,14 +126,14 @@ namespace impm
                     {
                       double dot = 0;
                       for (unsigned int d = 0; d < dim; ++d)
-                        dot += shape.gradient[v][d] * shape.gradient[w][d];
+                        dot += shape.gradient[d][v] * shape.gradient[d][w];
                       for (unsigned int b = 0; b < dim; ++b)
                         {
                           const auto j = dofs[grid.local_dof[w][b]];
-                          K(i, j) += V_p * (lambda * shape.gradient[v][a] *
-                                              shape.gradient[w][b] +
-                                            mu * shape.gradient[v][b] *
-                                              shape.gradient[w][a] +
+                          K(i, j) += V_p * (lambda * shape.gradient[a][v] *
+                                              shape.gradient[b][w] +
+                                            mu * shape.gradient[b][v] *
+                                              shape.gradient[a][w] +
                                             (a == b ? mu * dot : 0.));
                         }
                       if (musl)

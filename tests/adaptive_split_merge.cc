@@ -43,12 +43,13 @@ sums(const impm::MaterialPoints<dim> &points)
         {
           s.momentum[d] += m * q[Props::velocity + d];
           s.moment[d] += m * p.get_location()[d];
-          s.kinetic += 0.5 * m * q[Props::velocity + d] * q[Props::velocity + d];
+          s.kinetic +=
+            0.5 * m * q[Props::velocity + d] * q[Props::velocity + d];
         }
     }
-  s.mass    = Utilities::MPI::sum(s.mass, MPI_COMM_WORLD);
-  s.kinetic = Utilities::MPI::sum(s.kinetic, MPI_COMM_WORLD);
-  s.stress  = Utilities::MPI::sum(s.stress, MPI_COMM_WORLD);
+  s.mass     = Utilities::MPI::sum(s.mass, MPI_COMM_WORLD);
+  s.kinetic  = Utilities::MPI::sum(s.kinetic, MPI_COMM_WORLD);
+  s.stress   = Utilities::MPI::sum(s.stress, MPI_COMM_WORLD);
   s.momentum = Utilities::MPI::sum(s.momentum, MPI_COMM_WORLD);
   s.moment   = Utilities::MPI::sum(s.moment, MPI_COMM_WORLD);
   return s;
@@ -62,11 +63,12 @@ compare(const std::string &what,
         const double       tolerance)
 {
   const double dm = std::abs(after.mass - before.mass) / before.mass;
-  const double dp = (after.momentum - before.momentum).norm() /
-                    before.momentum.norm();
-  const double dx = (after.moment - before.moment).norm() / before.moment.norm();
-  const double ds = std::abs(after.stress - before.stress) /
-                    std::abs(before.stress);
+  const double dp =
+    (after.momentum - before.momentum).norm() / before.momentum.norm();
+  const double dx =
+    (after.moment - before.moment).norm() / before.moment.norm();
+  const double ds =
+    std::abs(after.stress - before.stress) / std::abs(before.stress);
   deallog << what << ": mass " << yes_no(dm <= tolerance) << ", momentum "
           << yes_no(dp <= tolerance) << ", first moment "
           << yes_no(dx <= tolerance) << ", mass-weighted stress "
@@ -140,8 +142,8 @@ check()
       << "  set Particles per cell = 2\n"
       << "  subsection Region\n"
       << "    set Function expression = "
-      << (dim == 2 ? "x > 0.2 && x < 0.6 && y > 0.2 && y < 0.6" :
-                     "x > 0.2 && x < 0.6 && y > 0.2 && y < 0.6 && z > 0.2 && "
+      << (dim == 2 ? "x > 0.2 && x < 0.6 && y > 0.2 && y < 0.6"
+                   : "x > 0.2 && x < 0.6 && y > 0.2 && y < 0.6 && z > 0.2 && "
                      "z < 0.6")
       << " ? 1 : 0\n"
       << "  end\n"
@@ -173,10 +175,12 @@ check()
         sim->points.handler.n_particles_in_cell(cell) > 0)
       cell->set_refine_flag();
   sim->adaptive.execute(sim->grid, sim->points);
-  const auto split = sim->adaptive.split_and_merge(sim->grid, sim->points, 0.);
+  const auto split =
+    sim->adaptive.split_and_merge(sim->grid, sim->cells, sim->points, 0.);
   const Sums<dim> refined = sums(sim->points);
   deallog << "refined: points split "
-          << Utilities::MPI::sum(split.first, MPI_COMM_WORLD) << ", merged away "
+          << Utilities::MPI::sum(split.first, MPI_COMM_WORLD)
+          << ", merged away "
           << Utilities::MPI::sum(split.second, MPI_COMM_WORLD) << ", points "
           << sim->points.handler.n_global_particles() << std::endl;
   // Splitting divides by 2^dim: exact, up to the order of the sums (n eps).
@@ -187,7 +191,8 @@ check()
     if (cell->is_locally_owned() && cell->level() > 0)
       cell->set_coarsen_flag();
   sim->adaptive.execute(sim->grid, sim->points);
-  const auto merged = sim->adaptive.split_and_merge(sim->grid, sim->points, 0.);
+  const auto merged =
+    sim->adaptive.split_and_merge(sim->grid, sim->cells, sim->points, 0.);
   const Sums<dim> coarsened = sums(sim->points);
   deallog << "coarsened: points split "
           << Utilities::MPI::sum(merged.first, MPI_COMM_WORLD)

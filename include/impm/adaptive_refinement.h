@@ -8,7 +8,6 @@
 #include <impm/material_points.h>
 
 #include <boost/signals2/connection.hpp>
-
 #include <string>
 #include <vector>
 
@@ -113,6 +112,7 @@ namespace impm
      */
     std::pair<unsigned int, unsigned int>
     split_and_merge(const BackgroundGrid<dim> &grid,
+                    CellTable<dim>            &table,
                     MaterialPoints<dim>       &points,
                     const double               time);
 

@@ -1,8 +1,7 @@
 #pragma once
 
-#include <deal.II/base/timer.h>
-
 #include <deal.II/base/tensor.h>
+#include <deal.II/base/timer.h>
 
 #include <deal.II/lac/la_parallel_vector.h>
 
@@ -62,6 +61,7 @@ namespace impm
     using Vector = LinearAlgebra::distributed::Vector<double>;
 
     ExplicitMPM(const BackgroundGrid<dim> &grid,
+                CellTable<dim>            &cells,
                 MaterialPoints<dim>       &points,
                 const LinearElastic<dim>  &material,
                 const Tensor<1, dim>      &gravity);
@@ -80,14 +80,26 @@ namespace impm
     void
     update_grid(const double dt, const double time);
 
-    /// FLIP velocity increment and position update in the new grid velocity.
+    /// FLIP velocity increment and position update in the new grid
+    /// velocity; with @p with_stress (USL) also the stress update from it,
+    /// in the same pass. With @p locate (the step's last pass) the points
+    /// also get their new reference locations, and those that left their
+    /// cells are collected in `leaving`.
     void
-    grid_to_particles(const double dt);
+    grid_to_particles(const double dt,
+                      const bool   with_stress = false,
+                      const bool   locate      = false);
+
+    /// The points that left their cells in the step's last particle pass,
+    /// which sets the reference locations of the others (the sort).
+    std::vector<typename MaterialPoints<dim>::particle_iterator> leaving;
 
     /// Strain, stress and volume of the particles from @p grid_velocity
     /// (seed 2 eq. 27-28), with the shape functions of the step's start.
     void
-    update_stress(const Vector &grid_velocity, const double dt);
+    update_stress(const Vector &grid_velocity,
+                  const double  dt,
+                  const bool    locate = false);
 
     /// velocity_stress = (P2G momentum) / m with the velocity conditions:
     /// the grid velocity of USF (before the update) and MUSL (after it).
@@ -159,14 +171,15 @@ namespace impm
     /// The GIMP weights of @p particle in cell @p c (of the CellTable
     /// numbering, the active cell index); valid until the next call.
     const typename GIMPInterpolation<dim>::Weights &
-    evaluate_gimp(const unsigned int                    c,
+    evaluate_gimp(const unsigned int                      c,
                   const Particles::ParticleAccessor<dim> &particle) const
     {
-      gimp->evaluate(c,
-                     particle.get_location(),
-                     gimp_half_length(
-                       particle.get_properties()[ParticleProperties<dim>::mass]),
-                     gimp_weights);
+      gimp->evaluate(
+        c,
+        particle.get_location(),
+        gimp_half_length(
+          particle.get_properties()[ParticleProperties<dim>::mass]),
+        gimp_weights);
       return gimp_weights;
     }
 
@@ -190,8 +203,64 @@ namespace impm
     Vector velocity_stress;
 
   private:
+    static constexpr unsigned int n_vertices =
+      GeometryInfo<dim>::vertices_per_cell;
+
+    /// The points whose volume became non-positive or non-finite.
+    struct InvertedVolumes
+    {
+      unsigned int          n     = 0;
+      types::particle_index first = 0;
+    };
+
+    /// Strain, stress and volume of one point from the velocity gradient.
+    void
+    update_particle_stress(double                     *props,
+                           const Tensor<2, dim>       &velocity_gradient,
+                           const double                dt,
+                           const types::particle_index id,
+                           InvertedVolumes            &inverted) const;
+
+    /// A RunFailure naming the first inverted point, if there is one on
+    /// any rank. Collective.
+    void
+    check_volumes(const InvertedVolumes &inverted, const double dt) const;
+
+    /// The DoFHandler iterator of the j-th locally owned cell.
+    typename DoFHandler<dim>::active_cell_iterator
+    dof_cell(const unsigned int j) const;
+
+    /// 1 / extent per direction of cell @p c (a Cartesian box).
+    std::array<double, dim>
+    inverse_extents(const unsigned int c) const
+    {
+      std::array<double, dim> inverse;
+      for (unsigned int d = 0; d < dim; ++d)
+        inverse[d] = 1. / cells.extents[c][d];
+      return inverse;
+    }
+
+    /// A cell's nodal values of a ghosted nodal vector, values[a][v] for
+    /// component a at vertex v.
+    std::array<std::array<double, n_vertices>, dim>
+    cell_values(const Vector                                     &field,
+                const std::array<unsigned int, n_vertices * dim> &dofs) const
+    {
+      std::array<std::array<double, n_vertices>, dim> values;
+      for (unsigned int v = 0; v < n_vertices; ++v)
+        for (unsigned int a = 0; a < dim; ++a)
+          values[a][v] = field.local_element(dofs[v * dim + a]);
+      return values;
+    }
+
+    /// Per locally owned cell (CellTable::owned_cells order): its nodal
+    /// entries as indices into the vectors' local storage, vertex-major,
+    /// and whether any of them is a hanging node.
+    std::vector<std::array<unsigned int, n_vertices * dim>> cell_dofs;
+    std::vector<unsigned char>                              cell_constrained;
+
     /// Whether the last P2G collected viscous_diagonal.
-    bool viscous_floor = false;
+    bool                                             viscous_floor = false;
     mutable typename GIMPInterpolation<dim>::Weights gimp_weights;
 
     /// The moving-mesh step (seed 2 section 2.2): a Lagrangian FEM with the
@@ -204,6 +273,7 @@ namespace impm
                      const double                 time);
 
     const BackgroundGrid<dim> &grid;
+    CellTable<dim>            &cells;
     MaterialPoints<dim>       &points;
     const LinearElastic<dim>  &material;
     const Tensor<1, dim>       gravity;

@@ -36,6 +36,20 @@ namespace impm
     }
 
     /**
+     * sigma : eps / 2 with eps = C^-1 sigma = (sigma - lambda tr(sigma) /
+     * (dim lambda + 2 mu) I) / (2 mu): the strain energy per volume of a
+     * stress that the rate form (seed 2 eq. 27-28) built from zero, which
+     * keeps sigma = C eps exactly.
+     */
+    double
+    strain_energy_density(const SymmetricTensor<2, dim> &sigma) const
+    {
+      const double tr = trace(sigma);
+      return (sigma * sigma - lambda * tr * tr / (dim * lambda + 2 * mu)) /
+             (4 * mu);
+    }
+
+    /**
      * The modulus of the fastest (dilatational) wave, which sets the sound
      * speed of the critical time step: E in 1D (seed 2 eq. 45), lambda + 2 mu
      * in 2D/3D (equal to E for Poisson's ratio 0, the paper's cantilever).

@@ -6,6 +6,7 @@
 #include <deal.II/particles/particle_handler.h>
 
 #include <impm/background_grid.h>
+#include <impm/cell_table.h>
 #include <impm/particle_properties.h>
 
 #include <string>
@@ -53,12 +54,55 @@ namespace impm
     initialize(const BackgroundGrid<dim> &grid);
 
     /**
-     * Sorts the points into cells and ranks after they moved. Points that
-     * left through an open face are removed and counted; one that left
-     * through any other face is a RunFailure naming its id and position.
+     * Sorts the points into cells and ranks after they moved, with the
+     * cells' boxes and vertex neighbours of @p table (updated here if the
+     * grid changed). Points that left through an open face are removed and
+     * counted; one that left through any other face is a RunFailure naming
+     * its id and position.
      */
     void
-    sort_into_cells(const BackgroundGrid<dim> &grid, const double time);
+    sort_into_cells(const BackgroundGrid<dim> &grid,
+                    CellTable<dim>            &table,
+                    const double               time);
+
+    using particle_iterator =
+      typename Particles::ParticleHandler<dim>::particle_iterator;
+
+    /**
+     * The sort of the points in @p leaving, which left their cells of
+     * @p table, when the last particle pass of a step has already set the
+     * reference locations of all others (locate_in_cell()). Collective.
+     */
+    void
+    relocate(const BackgroundGrid<dim>      &grid,
+             const CellTable<dim>           &table,
+             const double                    time,
+             std::vector<particle_iterator> &leaving);
+
+    /**
+     * Sets the reference location of @p point from its location if it is
+     * still inside the Cartesian cell with @p lower corner and @p extent
+     * (within 1e-10 of the cell in reference coordinates), and returns
+     * false if it is not.
+     */
+    static bool
+    locate_in_cell(Particles::ParticleAccessor<dim> &point,
+                   const Point<dim>                 &lower,
+                   const std::array<double, dim>    &extent)
+    {
+      constexpr double  tolerance = 1e-10;
+      const Point<dim> &x         = point.get_location();
+      Point<dim>        xi;
+      bool              inside = true;
+      for (unsigned int d = 0; d < dim; ++d)
+        {
+          xi[d]  = (x[d] - lower[d]) / extent[d];
+          inside = inside && xi[d] >= -tolerance && xi[d] <= 1 + tolerance;
+        }
+      if (inside)
+        point.set_reference_location(xi);
+      return inside;
+    }
 
     /**
      * The number of new points the ranks before this one create, when each
@@ -79,10 +123,10 @@ namespace impm
     Particles::ParticleHandler<dim> handler;
     unsigned int                    particles_per_cell = 2;
     /// Interpolation = GIMP.
-    bool                            gimp = false;
-    Functions::ParsedFunction<dim>  region;
-    Functions::ParsedFunction<dim>  initial_velocity;
-    std::string                     particle_file;
+    bool                           gimp = false;
+    Functions::ParsedFunction<dim> region;
+    Functions::ParsedFunction<dim> initial_velocity;
+    std::string                    particle_file;
 
   private:
     // Restores the removed-points counter.
@@ -106,6 +150,9 @@ namespace impm
     std::string            region_expression;
     std::vector<LostPoint> lost_points;
     unsigned long long     n_removed_total = 0;
-    bool                   handler_initialized = false;
+    /// Points moved to another cell (all ranks) since the memory was last
+    /// compacted.
+    unsigned long long moved_since_compaction = 0;
+    bool               handler_initialized    = false;
   };
 } // namespace impm

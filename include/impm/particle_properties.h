@@ -21,10 +21,12 @@ namespace impm
     static constexpr unsigned int mass     = 0;
     static constexpr unsigned int volume   = 1;
     static constexpr unsigned int velocity = 2;
-    static constexpr unsigned int stress   = velocity + dim;
-    static constexpr unsigned int strain   = stress + n_tensor_components;
+    /// The strain is not stored: for the linear elastic model it is
+    /// C^-1 sigma (LinearElastic::strain_energy_density), and the fluids do
+    /// not need it.
+    static constexpr unsigned int stress = velocity + dim;
     static constexpr unsigned int initial_position =
-      strain + n_tensor_components;
+      stress + n_tensor_components;
     static constexpr unsigned int material_id  = initial_position + dim;
     static constexpr unsigned int n_properties = material_id + 1;
   };

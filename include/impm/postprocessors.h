@@ -9,6 +9,7 @@
 #include <impm/background_grid.h>
 #include <impm/cell_table.h>
 #include <impm/level_set.h>
+#include <impm/linear_elastic.h>
 #include <impm/material_points.h>
 
 #include <memory>
@@ -26,6 +27,9 @@ namespace impm
     const BackgroundGrid<dim> &grid;
     const MaterialPoints<dim> &points;
     double                     time;
+    /// The elastic law of an explicit (solid) run, whose compliance gives
+    /// the strain energy; nullptr for the fluids, which have none.
+    const LinearElastic<dim> *material = nullptr;
     /// Fluids only (nullptr otherwise): the cell table, the level set of
     /// the present particles and the cell pressure (owned and ghost cells).
     const CellTable<dim>      *cells     = nullptr;

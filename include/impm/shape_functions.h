@@ -20,8 +20,10 @@ namespace impm
   {
     static constexpr unsigned int n = 1u << dim;
 
-    std::array<double, n>                  value;
-    std::array<std::array<double, dim>, n> gradient;
+    std::array<double, n> value;
+    /// gradient[d][v]: direction-major, so that loops over the vertices
+    /// run over contiguous values (and vectorize).
+    std::array<std::array<double, n>, dim> gradient;
 
     /// @p inverse_h: 1 / cell extent per direction.
     inline void
@@ -46,7 +48,7 @@ namespace impm
               for (unsigned int e = 0; e < dim; ++e)
                 if (e != d)
                   g *= w[e][(v >> e) & 1];
-              gradient[v][d] = g;
+              gradient[d][v] = g;
             }
         }
     }
