@@ -37,7 +37,8 @@ list(REMOVE_ITEM IMPM_LIBRARY_SOURCES ${CMAKE_SOURCE_DIR}/source/main.cc)
 add_library(impm_library SHARED ${IMPM_LIBRARY_SOURCES})
 target_include_directories(impm_library PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/include)
 deal_ii_setup_target(impm_library)
-# The particle kernels: vectorized for this machine's instruction set.
+# The particle kernels: vectorized for this machine's instruction set (AVX2 and
+# FMA; not AVX-512, which valgrind cannot run and Zen 4 splits in halves).
 set_source_files_properties(${CMAKE_SOURCE_DIR}/source/explicit_mpm.cc
   ${CMAKE_SOURCE_DIR}/source/material_points.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-march=native;-mno-avx512f")
