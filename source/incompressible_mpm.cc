@@ -533,9 +533,12 @@ namespace impm
       dt;
     // A point that crosses more than a cell per step has outrun the grid
     // (the RK3 stages and the sort look one cell away): the step is beyond
-    // a stability limit, typically a fixed one.
+    // a stability limit, typically a fixed one. The margin is round-off: a
+    // body falling from rest at CFL 0.5 moves g dt^2 = 2 CFL h, exactly one
+    // cell, in its first step (the advective limit counts a dt^2 / 2, the
+    // update a dt^2), and RK3 lands it a few ulp beyond.
     largest_move = Utilities::MPI::max(largest_move, table.communicator);
-    if (largest_move > 1)
+    if (largest_move > 1 + 1e-9)
       {
         std::ostringstream moved;
         moved << std::setprecision(3) << largest_move;
