@@ -301,8 +301,8 @@ namespace impm
                                 const double                    time,
                                 std::vector<particle_iterator> &leaving)
   {
-    lost_points.clear();
     std::ostringstream failure;
+    unsigned long long removed = 0; // through open faces
     struct Move
     {
       unsigned int cell; // CellTable index of the new cell
@@ -324,49 +324,47 @@ namespace impm
 
     for (const particle_iterator &p : leaving)
       {
-        {
-          const Point<dim>  &x = p->get_location();
-          const unsigned int c = p->get_surrounding_cell()->active_cell_index();
-          int                k = table.find_near(c, x);
-          // Rarely farther (a fixed time step, a coarse cell beside fine
-          // ones): the cells around the cells around it.
-          for (auto n = table.vertex_neighbors_begin(c);
-               k < 0 && n != table.vertex_neighbors_end(c);
-               ++n)
-            k = table.find_near(*n, x);
-          if (k >= 0 && table.owned[k])
-            {
-              moves.push_back({static_cast<unsigned int>(k), buffer.size()});
-              pack(buffer, p);
-            }
-          else if (k >= 0 && table.relevant[k])
-            {
-              // A ghost cell: the point goes to its owner, with the cell.
-              auto      &out = to_rank[table.cells[k]->subdomain_id()];
-              const auto id  = table.cells[k]->id().template to_binary<dim>();
-              out.insert(out.end(), id.begin(), id.end());
-              pack(out, p);
-            }
-          else if (!grid.box_contains(x))
-            {
-              const unsigned int face = grid.exit_face(x);
-              if (grid.boundary_types[face] != BoundaryType::open)
-                failure << "material point " << p->get_id() << " at (" << x
-                        << ") left the domain through the "
-                        << BackgroundGrid<dim>::face_name(face)
-                        << " boundary (type '"
-                        << boundary_type_name(grid.boundary_types[face])
-                        << "', only 'open' lets material out) at time " << time
-                        << ". ";
-              else
-                lost_points.push_back({p->get_id(), x});
-            }
-          else
-            failure << "material point " << p->get_id() << " at (" << x
-                    << ") moved more than one cell beyond "
-                    << (k >= 0 ? "its rank's region" : "its cell")
-                    << " at time " << time << "; reduce the time step. ";
-        }
+        const Point<dim>  &x = p->get_location();
+        const unsigned int c = p->get_surrounding_cell()->active_cell_index();
+        int                k = table.find_near(c, x);
+        // Rarely farther (a fixed time step, a coarse cell beside fine
+        // ones): the cells around the cells around it.
+        for (auto n = table.vertex_neighbors_begin(c);
+             k < 0 && n != table.vertex_neighbors_end(c);
+             ++n)
+          k = table.find_near(*n, x);
+        if (k >= 0 && table.owned[k])
+          {
+            moves.push_back({static_cast<unsigned int>(k), buffer.size()});
+            pack(buffer, p);
+          }
+        else if (k >= 0 && table.relevant[k])
+          {
+            // A ghost cell: the point goes to its owner, with the cell.
+            auto      &out = to_rank[table.cells[k]->subdomain_id()];
+            const auto id  = table.cells[k]->id().template to_binary<dim>();
+            out.insert(out.end(), id.begin(), id.end());
+            pack(out, p);
+          }
+        else if (!grid.box_contains(x))
+          {
+            const unsigned int face = grid.exit_face(x);
+            if (grid.boundary_types[face] != BoundaryType::open)
+              failure << "material point " << p->get_id() << " at (" << x
+                      << ") left the domain through the "
+                      << BackgroundGrid<dim>::face_name(face)
+                      << " boundary (type '"
+                      << boundary_type_name(grid.boundary_types[face])
+                      << "', only 'open' lets material out) at time " << time
+                      << ". ";
+            else
+              ++removed;
+          }
+        else
+          failure << "material point " << p->get_id() << " at (" << x
+                  << ") moved more than one cell beyond "
+                  << (k >= 0 ? "its rank's region" : "its cell") << " at time "
+                  << time << "; reduce the time step. ";
       }
 
     // Collective (it updates the counts) even with nothing to remove.
@@ -423,9 +421,7 @@ namespace impm
         moved_since_compaction = 0;
       }
 
-    n_removed_total +=
-      Utilities::MPI::sum(static_cast<unsigned long long>(lost_points.size()),
-                          grid.communicator);
+    n_removed_total += Utilities::MPI::sum(removed, grid.communicator);
     const std::vector<std::string> messages =
       Utilities::MPI::all_gather(grid.communicator, failure.str());
     std::string all;

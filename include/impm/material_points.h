@@ -142,14 +142,8 @@ namespace impm
                            const double      mass,
                            const double      density) const;
 
-    struct LostPoint
-    {
-      types::particle_index id;
-      Point<dim>            location;
-    };
-    std::string            region_expression;
-    std::vector<LostPoint> lost_points;
-    unsigned long long     n_removed_total = 0;
+    std::string        region_expression;
+    unsigned long long n_removed_total = 0;
     /// Points moved to another cell (all ranks) since the memory was last
     /// compacted.
     unsigned long long moved_since_compaction = 0;
