@@ -267,6 +267,13 @@ namespace impm
                                                  mask);
       }
     velocity_constraints.close();
+
+    const Utilities::MPI::Partitioner partitioner(locally_owned_dofs,
+                                                  locally_relevant_dofs,
+                                                  communicator);
+    local_hanging_node_constraints.reinit(hanging_node_constraints,
+                                          partitioner);
+    local_velocity_constraints.reinit(velocity_constraints, partitioner);
   }
 
   template <int dim>

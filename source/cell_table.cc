@@ -26,12 +26,12 @@ namespace impm
         connection    = tria.signals.any_change.connect([this]() {
           changed = true;
         });
-        changed = true;
+        changed       = true;
         const auto *parallel_tria =
           dynamic_cast<const parallel::TriangulationBase<dim> *>(&tria);
-        communicator = parallel_tria != nullptr ?
-                         parallel_tria->get_communicator() :
-                         MPI_COMM_SELF;
+        communicator = parallel_tria != nullptr
+                         ? parallel_tria->get_communicator()
+                         : MPI_COMM_SELF;
       }
     if (!changed)
       return;
@@ -46,6 +46,7 @@ namespace impm
     owned.assign(n, 0);
     relevant.assign(n, 0);
     owned_cells.clear();
+    ghost_cells.clear();
     face_start.assign(n + 1, 0);
     faces.clear();
     group_cells.clear();
@@ -61,6 +62,8 @@ namespace impm
             owned[c] = 1;
             owned_cells.push_back(c);
           }
+        else
+          ghost_cells.push_back(c);
         // Cartesian cells: vertex 0 is the lower corner.
         lower[c]   = cell->vertex(0);
         centres[c] = cell->center();
@@ -82,57 +85,57 @@ namespace impm
                 area *= extents[c][e];
             if (cell->at_boundary(f))
               {
-                faces.push_back({-1,
-                                 static_cast<unsigned char>(d),
-                                 static_cast<unsigned char>(f % 2),
-                                 static_cast<unsigned char>(
-                                   cell->face(f)->boundary_id()),
-                                 3,
-                                 area,
-                                 extents[c][d]});
+                faces.push_back(
+                  {-1,
+                   static_cast<unsigned char>(d),
+                   static_cast<unsigned char>(f % 2),
+                   static_cast<unsigned char>(cell->face(f)->boundary_id()),
+                   3,
+                   area,
+                   extents[c][d]});
                 continue;
               }
             if constexpr (dim > 1)
               if (cell->neighbor(f)->has_children())
-              {
-                // Finer neighbours behind a hanging face: one entry per
-                // subface, all sharing the group of the fine cells.
-                const unsigned int group_begin = group_cells.size();
-                for (unsigned int s = 0; s < cell->face(f)->n_children(); ++s)
-                  group_cells.push_back(
-                    cell->neighbor_child_on_subface(f, s)->active_cell_index());
-                const unsigned int group_end = group_cells.size();
-                for (unsigned int s = 0; s < cell->face(f)->n_children(); ++s)
-                  {
-                    const auto child = cell->neighbor_child_on_subface(f, s);
-                    const unsigned int k = child->active_cell_index();
-                    double sub_area = 1;
-                    for (unsigned int e = 0; e < dim; ++e)
-                      if (e != d)
-                        sub_area *= child->extent_in_direction(e);
-                    faces.push_back({static_cast<int>(k),
-                                     static_cast<unsigned char>(d),
-                                     static_cast<unsigned char>(f % 2),
-                                     0,
-                                     2,
-                                     sub_area,
-                                     0.5 * (extents[c][d] +
-                                            child->extent_in_direction(d)),
-                                     group_begin,
-                                     group_end});
-                  }
-                continue;
-              }
+                {
+                  // Finer neighbours behind a hanging face: one entry per
+                  // subface, all sharing the group of the fine cells.
+                  const unsigned int group_begin = group_cells.size();
+                  for (unsigned int s = 0; s < cell->face(f)->n_children(); ++s)
+                    group_cells.push_back(cell->neighbor_child_on_subface(f, s)
+                                            ->active_cell_index());
+                  const unsigned int group_end = group_cells.size();
+                  for (unsigned int s = 0; s < cell->face(f)->n_children(); ++s)
+                    {
+                      const auto child = cell->neighbor_child_on_subface(f, s);
+                      const unsigned int k        = child->active_cell_index();
+                      double             sub_area = 1;
+                      for (unsigned int e = 0; e < dim; ++e)
+                        if (e != d)
+                          sub_area *= child->extent_in_direction(e);
+                      faces.push_back(
+                        {static_cast<int>(k),
+                         static_cast<unsigned char>(d),
+                         static_cast<unsigned char>(f % 2),
+                         0,
+                         2,
+                         sub_area,
+                         0.5 * (extents[c][d] + child->extent_in_direction(d)),
+                         group_begin,
+                         group_end});
+                    }
+                  continue;
+                }
             auto neighbor = cell->neighbor(f);
             while (neighbor->has_children()) // 1D: the adjacent child
               neighbor = neighbor->child(f == 0 ? 1 : 0);
-            const unsigned int k        = neighbor->active_cell_index();
-            unsigned int group_begin = 0, group_end = 0;
+            const unsigned int k           = neighbor->active_cell_index();
+            unsigned int       group_begin = 0, group_end = 0;
             if constexpr (dim > 1)
               if (neighbor->level() < cell->level())
                 {
                   // This cell's siblings on the parent's face f.
-                  group_begin = group_cells.size();
+                  group_begin       = group_cells.size();
                   const auto parent = cell->parent();
                   for (unsigned int s = 0;
                        s < GeometryInfo<dim>::max_children_per_face;
@@ -140,7 +143,9 @@ namespace impm
                     group_cells.push_back(
                       parent
                         ->child(GeometryInfo<dim>::child_cell_on_face(
-                          RefinementCase<dim>::isotropic_refinement, f, s))
+                          RefinementCase<dim>::isotropic_refinement,
+                          f,
+                          s))
                         ->active_cell_index());
                   group_end = group_cells.size();
                 }
@@ -178,9 +183,48 @@ namespace impm
         std::sort(list.begin() + 1, list.end());
         list.erase(std::unique(list.begin() + 1, list.end()), list.end());
         list.erase(std::remove(list.begin() + 1, list.end(), c), list.end());
-        vertex_neighbors.insert(vertex_neighbors.end(), list.begin(), list.end());
+        vertex_neighbors.insert(vertex_neighbors.end(),
+                                list.begin(),
+                                list.end());
       }
     vertex_neighbor_start[n] = vertex_neighbors.size();
+  }
+
+  template <int dim>
+  std::vector<unsigned int>
+  CellTable<dim>::dilate(const std::vector<unsigned int> &seeds,
+                         const unsigned int               rings) const
+  {
+    if (marks.size() != n_cells() || mark_value == ~0u)
+      {
+        marks.assign(n_cells(), 0);
+        mark_value = 0;
+      }
+    ++mark_value;
+    std::vector<unsigned int> result;
+    for (const unsigned int c : seeds)
+      if (marks[c] != mark_value)
+        {
+          marks[c] = mark_value;
+          result.push_back(c);
+        }
+    std::size_t ring_begin = 0;
+    for (unsigned int ring = 0; ring < rings; ++ring)
+      {
+        const std::size_t ring_end = result.size();
+        for (std::size_t i = ring_begin; i < ring_end; ++i)
+          for (auto k = vertex_neighbors_begin(result[i]);
+               k != vertex_neighbors_end(result[i]);
+               ++k)
+            if (marks[*k] != mark_value)
+              {
+                marks[*k] = mark_value;
+                result.push_back(*k);
+              }
+        ring_begin = ring_end;
+      }
+    std::sort(result.begin(), result.end());
+    return result;
   }
 
   template <int dim>
@@ -191,7 +235,8 @@ namespace impm
       {
         bool inside = true;
         for (unsigned int d = 0; d < dim && inside; ++d)
-          inside = p[d] >= lower[*k][d] && p[d] <= lower[*k][d] + extents[*k][d];
+          inside =
+            p[d] >= lower[*k][d] && p[d] <= lower[*k][d] + extents[*k][d];
         if (inside)
           return static_cast<int>(*k);
       }
@@ -206,8 +251,7 @@ namespace impm
     const auto *parallel_tria =
       dynamic_cast<const parallel::TriangulationBase<dim> *>(triangulation);
     if (parallel_tria == nullptr ||
-        Utilities::MPI::n_mpi_processes(
-          parallel_tria->get_communicator()) == 1)
+        Utilities::MPI::n_mpi_processes(parallel_tria->get_communicator()) == 1)
       return;
     using cell_iterator = typename Triangulation<dim>::active_cell_iterator;
     GridTools::exchange_cell_data_to_ghosts<T, Triangulation<dim>>(
@@ -223,12 +267,18 @@ namespace impm
   template class CellTable<1>;
   template class CellTable<2>;
   template class CellTable<3>;
-  template void CellTable<1>::exchange_to_ghosts(std::vector<double> &) const;
-  template void CellTable<2>::exchange_to_ghosts(std::vector<double> &) const;
-  template void CellTable<3>::exchange_to_ghosts(std::vector<double> &) const;
-  template void CellTable<1>::exchange_to_ghosts(std::vector<int> &) const;
-  template void CellTable<2>::exchange_to_ghosts(std::vector<int> &) const;
-  template void CellTable<3>::exchange_to_ghosts(std::vector<int> &) const;
+  template void
+  CellTable<1>::exchange_to_ghosts(std::vector<double> &) const;
+  template void
+  CellTable<2>::exchange_to_ghosts(std::vector<double> &) const;
+  template void
+  CellTable<3>::exchange_to_ghosts(std::vector<double> &) const;
+  template void
+  CellTable<1>::exchange_to_ghosts(std::vector<int> &) const;
+  template void
+  CellTable<2>::exchange_to_ghosts(std::vector<int> &) const;
+  template void
+  CellTable<3>::exchange_to_ghosts(std::vector<int> &) const;
   template void
   CellTable<1>::exchange_to_ghosts(std::vector<unsigned char> &) const;
   template void

@@ -8,6 +8,7 @@
 #include <impm/phase_timer.h>
 #include <impm/shape_functions.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -94,9 +95,9 @@ namespace impm
     const auto                          &partitioner = *mass.get_partitioner();
     const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
     std::vector<types::global_dof_index> dof_indices(n_dofs);
-    cell_dofs.resize(cells.owned_cells.size());
-    cell_constrained.assign(cells.owned_cells.size(), 0);
-    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
+    cell_dofs.assign(cells.n_cells(), {});
+    cell_constrained.assign(cells.n_cells(), 0);
+    for (const unsigned int j : cells.owned_cells)
       {
         dof_cell(j)->get_dof_indices(dof_indices);
         for (unsigned int v = 0; v < n_vertices; ++v)
@@ -108,13 +109,101 @@ namespace impm
                 cell_constrained[j] = 1;
             }
       }
+    // The vectors are zero everywhere: no region yet.
+    nodal_fields = {&mass,
+                    &momentum,
+                    &force,
+                    &viscous_diagonal,
+                    &velocity_old,
+                    &velocity_new,
+                    &velocity_stress};
+    occupied.clear();
+    active.clear();
+    n_active_owned = 0;
+    dof_marks.assign(mass.locally_owned_size() +
+                       mass.get_partitioner()->n_ghost_indices(),
+                     0);
+    mark_value = 1; // no entry marked
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::update_active_region(
+    const std::vector<unsigned int> &node_cells)
+  {
+    for (Vector *field : nodal_fields)
+      for (const unsigned int i : active)
+        field->local_element(i) = 0;
+    active.clear();
+    ++mark_value;
+    occupied = points.occupied_cells();
+    add_active_dofs(node_cells.empty() ? occupied : node_cells);
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::extend_active_region()
+  {
+    occupied = points.occupied_cells();
+    add_active_dofs(occupied);
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::add_active_dofs(const std::vector<unsigned int> &node_cells)
+  {
+    const unsigned int n_local = dof_marks.size();
+    if (gimp != nullptr) // every entry
+      {
+        active.resize(n_local);
+        for (unsigned int i = 0; i < n_local; ++i)
+          active[i] = i;
+        n_active_owned = mass.locally_owned_size();
+        return;
+      }
+    const auto &partitioner = *mass.get_partitioner();
+    const auto  add         = [&](const unsigned int i) {
+      if (dof_marks[i] != mark_value)
+        {
+          dof_marks[i] = mark_value;
+          active.push_back(i);
+        }
+    };
+    // Owned entries that other ranks hold as ghosts: their points' P2G
+    // arrives there through compress().
+    for (const auto &[begin, end] : partitioner.import_indices())
+      for (unsigned int i = begin; i < end; ++i)
+        add(i);
+    for (const unsigned int c : node_cells)
+      {
+        if (!cells.owned[c])
+          continue;
+        for (const unsigned int i : cell_dofs[c])
+          add(i);
+        if (!cell_constrained[c])
+          continue;
+        // P2G condenses a hanging node's share onto its masters.
+        for (const unsigned int i : cell_dofs[c])
+          if (const auto *entries =
+                grid.hanging_node_constraints.get_constraint_entries(
+                  partitioner.local_to_global(i)))
+            for (const auto &entry : *entries)
+              if (partitioner.in_local_range(entry.first) ||
+                  partitioner.is_ghost_entry(entry.first))
+                add(partitioner.global_to_local(entry.first));
+      }
+    std::sort(active.begin(), active.end());
+    n_active_owned = std::lower_bound(active.begin(),
+                                      active.end(),
+                                      mass.locally_owned_size()) -
+                     active.begin();
   }
 
   template <int dim>
   typename DoFHandler<dim>::active_cell_iterator
-  ExplicitMPM<dim>::dof_cell(const unsigned int j) const
+  ExplicitMPM<dim>::dof_cell(const unsigned int c) const
   {
-    const auto &cell = cells.cells[cells.owned_cells[j]];
+    const auto &cell = cells.cells[c];
     return
       typename DoFHandler<dim>::active_cell_iterator(&grid.get_triangulation(),
                                                      cell->level(),
@@ -132,13 +221,18 @@ namespace impm
     using Props        = ParticleProperties<dim>;
     const unsigned int n_dofs = grid.fe.n_dofs_per_cell();
 
-    mass     = 0;
-    momentum = 0;
-    force    = 0;
     viscous_floor =
       forces && internal_force == InternalForce::deviatoric && viscosity > 0;
-    if (viscous_floor)
-      viscous_diagonal = 0;
+    // Zero outside the region already; a ghost entry may hold an owner's
+    // value (update_ghost_values), which compress would add again.
+    for (Vector *field : {&mass, &momentum, &force, &viscous_diagonal})
+      {
+        if (field == &viscous_diagonal && !viscous_floor)
+          continue;
+        for (const unsigned int i : active)
+          field->local_element(i) = 0;
+        field->zero_out_ghost_values();
+      }
     const bool stress_force = forces && internal_force != InternalForce::none;
 
     std::vector<types::global_dof_index> dof_indices(n_dofs);
@@ -146,13 +240,10 @@ namespace impm
       local_force(n_dofs), local_diagonal(n_dofs);
     Q1Shape<dim> shape;
 
-    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
+    for (const unsigned int c : occupied)
       {
-        const unsigned int c    = cells.owned_cells[j];
-        const auto        &cell = cells.cells[c];
-        if (points.handler.n_particles_in_cell(cell) == 0)
-          continue;
-        const auto &ld        = cell_dofs[j];
+        const auto &cell      = cells.cells[c];
+        const auto &ld        = cell_dofs[c];
         const auto  inverse_h = inverse_extents(c);
         std::array<std::array<double, n_vertices>, dim> u_cell{};
         if (moving_mesh_started)
@@ -252,7 +343,7 @@ namespace impm
           }
         if (gimp != nullptr)
           continue;
-        if (!cell_constrained[j])
+        if (!cell_constrained[c])
           {
             for (unsigned int v = 0; v < n_vertices; ++v)
               for (unsigned int a = 0; a < dim; ++a)
@@ -276,7 +367,7 @@ namespace impm
               local_force[i]       = f[a][v];
               local_diagonal[i]    = c_visc[v];
             }
-        dof_cell(j)->get_dof_indices(dof_indices);
+        dof_cell(c)->get_dof_indices(dof_indices);
         grid.hanging_node_constraints.distribute_local_to_global(local_mass,
                                                                  dof_indices,
                                                                  mass);
@@ -306,9 +397,11 @@ namespace impm
   {
     PhaseTimer   phase(timer, "grid update");
     unsigned int n_bad = 0;
-    for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
+    // Outside the region every entry is zero, velocities included.
+    for (unsigned int a = 0; a < n_active_owned; ++a)
       {
-        const double m = mass.local_element(k);
+        const unsigned int k = active[a];
+        const double       m = mass.local_element(k);
         if (m > 0) // nodes without mass are skipped, not divided by
           {
             const double v_old            = momentum.local_element(k) / m;
@@ -346,8 +439,8 @@ namespace impm
       }
     velocity_old.zero_out_ghost_values();
     velocity_new.zero_out_ghost_values();
-    grid.hanging_node_constraints.distribute(velocity_old);
-    grid.velocity_constraints.distribute(velocity_new);
+    grid.local_hanging_node_constraints.distribute(velocity_old);
+    grid.local_velocity_constraints.distribute(velocity_new);
     velocity_old.update_ghost_values();
     velocity_new.update_ghost_values();
   }
@@ -365,14 +458,15 @@ namespace impm
     InvertedVolumes inverted;
     if (locate)
       leaving.clear();
+    std::array<bool, 2 * dim> wall;
+    for (unsigned int f = 0; f < 2 * dim; ++f)
+      wall[f] = grid.boundary_types[f] != BoundaryType::free &&
+                grid.boundary_types[f] != BoundaryType::open;
 
-    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
+    for (const unsigned int c : occupied)
       {
-        const unsigned int c    = cells.owned_cells[j];
-        const auto        &cell = cells.cells[c];
-        if (points.handler.n_particles_in_cell(cell) == 0)
-          continue;
-        const auto &ld        = cell_dofs[j];
+        const auto &cell      = cells.cells[c];
+        const auto &ld        = cell_dofs[c];
         const auto  inverse_h = inverse_extents(c);
         const auto  v_new     = cell_values(velocity_new, ld);
         auto        dv        = cell_values(velocity_old, ld);
@@ -432,7 +526,18 @@ namespace impm
             // eq. 16-17; seed 2 eq. 9).
             for (unsigned int a = 0; a < dim; ++a)
               props[Props::velocity + a] += increment[a];
-            particle.set_location(particle.get_location() + dt * grid_velocity);
+            // A wall with a velocity condition is not crossed: a point
+            // near it may still step past it by a little, with GIMP (whose
+            // weights reach past the wall nodes) or a large CFL number.
+            Point<dim> x = particle.get_location() + dt * grid_velocity;
+            for (unsigned int d = 0; d < dim; ++d)
+              {
+                if (wall[2 * d] && x[d] < grid.lower_corner[d])
+                  x[d] = grid.lower_corner[d];
+                if (wall[2 * d + 1] && x[d] > grid.upper_corner[d])
+                  x[d] = grid.upper_corner[d];
+              }
+            particle.set_location(x);
             if (locate &&
                 !MaterialPoints<dim>::locate_in_cell(particle,
                                                      cells.lower[c],
@@ -539,13 +644,10 @@ namespace impm
     if (locate)
       leaving.clear();
 
-    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
+    for (const unsigned int c : occupied)
       {
-        const unsigned int c    = cells.owned_cells[j];
-        const auto        &cell = cells.cells[c];
-        if (points.handler.n_particles_in_cell(cell) == 0)
-          continue;
-        const auto &ld        = cell_dofs[j];
+        const auto &cell      = cells.cells[c];
+        const auto &ld        = cell_dofs[c];
         const auto  inverse_h = inverse_extents(c);
         std::array<std::array<double, n_vertices>, dim> u_cell{};
         if (moving_mesh_started)
@@ -602,14 +704,15 @@ namespace impm
   ExplicitMPM<dim>::grid_velocity_from_momentum()
   {
     PhaseTimer phase(timer, "grid update");
-    for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
+    for (unsigned int a = 0; a < n_active_owned; ++a)
       {
-        const double m = mass.local_element(k);
+        const unsigned int k = active[a];
+        const double       m = mass.local_element(k);
         velocity_stress.local_element(k) =
           m > 0 ? momentum.local_element(k) / m : 0.;
       }
     velocity_stress.zero_out_ghost_values();
-    grid.velocity_constraints.distribute(velocity_stress);
+    grid.local_velocity_constraints.distribute(velocity_stress);
     velocity_stress.update_ghost_values();
   }
 
@@ -626,6 +729,7 @@ namespace impm
     // After the first P2G, which collects the formula's sums: dt, Delta t^n
     // of eq. 10 for the velocities, and Delta t^{n-1/2} for USF's stress,
     // which takes the particles from t^{n-1} to t^n.
+    update_active_region();
     double     dt = 0, dt_velocity = 0, dt_previous = 0;
     const auto choose = [&]() {
       dt          = choose_time_step();
@@ -714,7 +818,7 @@ namespace impm
                        " (dt = " + Utilities::to_string(dt) +
                        "); the time step is above the critical one.");
     velocity.zero_out_ghost_values();
-    grid.velocity_constraints.distribute(velocity);
+    grid.local_velocity_constraints.distribute(velocity);
     velocity.update_ghost_values();
 
     // Stress from v^{n+1/2} in the configuration of t^n (eq. 27-28), then
@@ -726,15 +830,12 @@ namespace impm
 
     // The points ride on the mesh: x_p = X_p + sum N u, v_p = sum N v.
     Q1Shape<dim> shape;
-    for (unsigned int j = 0; j < cells.owned_cells.size(); ++j)
+    for (const unsigned int c : occupied)
       {
-        const unsigned int c    = cells.owned_cells[j];
-        const auto        &cell = cells.cells[c];
-        if (points.handler.n_particles_in_cell(cell) == 0)
-          continue;
-        const auto u         = cell_values(displacement, cell_dofs[j]);
-        const auto v         = cell_values(mesh_velocity, cell_dofs[j]);
-        const auto inverse_h = inverse_extents(c);
+        const auto &cell      = cells.cells[c];
+        const auto  u         = cell_values(displacement, cell_dofs[c]);
+        const auto  v         = cell_values(mesh_velocity, cell_dofs[c]);
+        const auto  inverse_h = inverse_extents(c);
         for (auto &particle : points.handler.particles_in_cell(cell))
           {
             ArrayView<double> props = particle.get_properties();

@@ -27,26 +27,31 @@ namespace impm
   void
   HourglassDamping<dim>::apply(
     const BackgroundGrid<dim>                  &grid,
-    const MaterialPoints<dim>                  &points,
+    const CellTable<dim>                       &table,
+    const std::vector<unsigned int>            &cells,
     LinearAlgebra::distributed::Vector<double> &velocity) const
   {
     if (alpha == 0 || n_modes == 0)
       return;
+    // Both vectors are zero between calls: the entries this call adds to
+    // are reset where they are used.
     if (correction.size() != velocity.size() ||
         !correction.partitioners_are_compatible(*velocity.get_partitioner()))
       {
         correction.reinit(velocity);
         count.reinit(velocity);
       }
-    correction = 0;
-    count      = 0;
     std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
-    for (const auto &cell : grid.dof_handler.active_cell_iterators())
+    const auto                           dof_cell = [&](const unsigned int c) {
+      return typename DoFHandler<dim>::active_cell_iterator(
+        &grid.get_triangulation(),
+        table.cells[c]->level(),
+        table.cells[c]->index(),
+        &grid.dof_handler);
+    };
+    for (const unsigned int cell : cells)
       {
-        if (!cell->is_locally_owned() ||
-            points.handler.n_particles_in_cell(cell) == 0)
-          continue;
-        cell->get_dof_indices(dofs);
+        dof_cell(cell)->get_dof_indices(dofs);
         for (unsigned int c = 0; c < dim; ++c)
           {
             std::array<double, n_vertices> delta{};
@@ -54,7 +59,8 @@ namespace impm
               {
                 double projection = 0; // Gamma_k^T v
                 for (unsigned int v = 0; v < n_vertices; ++v)
-                  projection += modes[k][v] * velocity(dofs[grid.local_dof[v][c]]);
+                  projection +=
+                    modes[k][v] * velocity(dofs[grid.local_dof[v][c]]);
                 for (unsigned int v = 0; v < n_vertices; ++v)
                   delta[v] += alpha * projection * modes[k][v];
               }
@@ -69,10 +75,28 @@ namespace impm
     correction.compress(VectorOperation::add);
     count.compress(VectorOperation::add);
     velocity.zero_out_ghost_values();
-    for (unsigned int k = 0; k < velocity.locally_owned_size(); ++k)
+    // Each owned entry once (its count is reset when it is applied): those
+    // of the cells, and those other ranks' cells added to.
+    const auto apply_at = [&](const unsigned int k) {
       if (count.local_element(k) > 0)
-        velocity.local_element(k) -=
-          correction.local_element(k) / count.local_element(k);
+        {
+          velocity.local_element(k) -=
+            correction.local_element(k) / count.local_element(k);
+          correction.local_element(k) = 0;
+          count.local_element(k)      = 0;
+        }
+    };
+    const auto &partitioner = *velocity.get_partitioner();
+    for (const unsigned int cell : cells)
+      {
+        dof_cell(cell)->get_dof_indices(dofs);
+        for (const auto i : dofs)
+          if (partitioner.in_local_range(i))
+            apply_at(partitioner.global_to_local(i));
+      }
+    for (const auto &[begin, end] : partitioner.import_indices())
+      for (unsigned int k = begin; k < end; ++k)
+        apply_at(k);
     velocity.update_ghost_values();
   }
 

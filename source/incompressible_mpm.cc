@@ -136,6 +136,10 @@ namespace impm
     gradient.reinit(mpm.mass);
     weight.reinit(mpm.mass);
     fluid_node.reinit(mpm.mass);
+    for (Vector *field : {&gradient, &weight, &fluid_node})
+      if (std::find(mpm.nodal_fields.begin(), mpm.nodal_fields.end(), field) ==
+          mpm.nodal_fields.end())
+        mpm.nodal_fields.push_back(field);
   }
 
   template <int dim>
@@ -157,6 +161,8 @@ namespace impm
             surface_initialized = true;
           }
       }
+    else // the cells this step visits: around the points
+      level_set.update_region(table, points);
     phase.reset();
     if (fluid.surface_tension > 0)
       {
@@ -178,12 +184,10 @@ namespace impm
     const double g      = std::max(gravity.norm(), largest_acceleration);
     double       dt_adv = std::numeric_limits<double>::infinity();
     double       h_min  = std::numeric_limits<double>::infinity();
-    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+    for (const unsigned int c : mpm.occupied_cells())
       {
-        if (!cell->is_locally_owned() ||
-            points.handler.n_particles_in_cell(cell) == 0)
-          continue;
-        double v2 = 0;
+        const auto &cell = table.cells[c];
+        double      v2   = 0;
         for (const auto &particle : points.handler.particles_in_cell(cell))
           {
             const auto props = particle.get_properties();
@@ -192,9 +196,8 @@ namespace impm
               s += props[Props::velocity + d] * props[Props::velocity + d];
             v2 = std::max(v2, s);
           }
-        double h = cell->extent_in_direction(0);
-        for (unsigned int d = 1; d < dim; ++d)
-          h = std::min(h, cell->extent_in_direction(d));
+        const double h =
+          *std::min_element(table.extents[c].begin(), table.extents[c].end());
         h_min          = std::min(h_min, h);
         const double v = std::sqrt(v2);
         const double dt =
@@ -226,9 +229,9 @@ namespace impm
     constexpr unsigned int n_vertices = 1u << dim;
     const double           half_power = 1. / (1u << (dim - 1));
     div.assign(table.n_cells(), 0.);
-    for (const unsigned int c : table.owned_cells)
+    for (const unsigned int c : level_set.region)
       {
-        if (level_set.type[c] != CellType::fluid)
+        if (!table.owned[c] || level_set.type[c] != CellType::fluid)
           continue;
         double sum = 0; // eq. 29 at the centre: dN/dx_d = +-(1/2)^(dim-1)/h_d
         for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
@@ -255,11 +258,13 @@ namespace impm
         pressure_problem.surface_pressure_at(fluid_cell, air_cell, t);
       return (p_fs + (t - 1) * p[fluid_cell]) / t;
     };
-    grad   = 0;
-    weight = 0;
-    for (const unsigned int c : table.owned_cells)
+    zero_in_region(grad);
+    zero_in_region(weight);
+    for (const unsigned int c : level_set.region)
       for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
         {
+          if (!table.owned[c])
+            break;
           // Each face once: from its lower cell, from the finer side of a
           // hanging face, and at the boundary.
           if (f->relation == 2 || (f->relation == 0 && !f->upper))
@@ -311,9 +316,12 @@ namespace impm
         }
     grad.compress(VectorOperation::add);
     weight.compress(VectorOperation::add);
-    for (unsigned int k = 0; k < grad.locally_owned_size(); ++k)
-      if (weight.local_element(k) > 0) // w = beta / sum beta (eq. 47-51)
-        grad.local_element(k) /= weight.local_element(k);
+    for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
+      {
+        const unsigned int k = mpm.active_dofs()[a];
+        if (weight.local_element(k) > 0) // w = beta / sum beta (eq. 47-51)
+          grad.local_element(k) /= weight.local_element(k);
+      }
     grad.update_ghost_values();
   }
 
@@ -326,9 +334,9 @@ namespace impm
     const Vector          &m          = mpm.mass;
 
     // Fluid nodes: the vertices of fluid cells.
-    fluid_node = 0;
-    for (const unsigned int c : table.owned_cells)
-      if (level_set.type[c] == CellType::fluid)
+    zero_in_region(fluid_node);
+    for (const unsigned int c : level_set.region)
+      if (table.owned[c] && level_set.type[c] == CellType::fluid)
         for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
           for (unsigned int d = 0; d < dim; ++d)
             fluid_node(cell_dofs[c][vertex][d]) = 1;
@@ -346,10 +354,12 @@ namespace impm
         const auto is_source = [&](const types::global_dof_index i) {
           return pass == 0 ? fluid_node(i) > 0 : m(i) > 0;
         };
-        gradient = 0; // scratch: sums
-        weight   = 0; // scratch: counts
-        for (const unsigned int c : table.owned_cells)
+        zero_in_region(gradient); // scratch: sums
+        zero_in_region(weight);   // scratch: counts
+        for (const unsigned int c : level_set.region)
           {
+            if (!table.owned[c])
+              continue;
             unsigned int n_sources = 0;
             for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
               n_sources += is_source(cell_dofs[c][vertex][0]);
@@ -373,8 +383,9 @@ namespace impm
         gradient.compress(VectorOperation::add);
         weight.compress(VectorOperation::add);
         v.zero_out_ghost_values();
-        for (unsigned int k = 0; k < v.locally_owned_size(); ++k)
-          if (weight.local_element(k) > 0 &&
+        for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
+          if (const unsigned int k = mpm.active_dofs()[a];
+              weight.local_element(k) > 0 &&
               (pass == 0 ? !(fluid_node.local_element(k) > 0)
                          : !(m.local_element(k) > 0) &&
                              !(fluid_node.local_element(k) > 0)))
@@ -383,7 +394,7 @@ namespace impm
         v.update_ghost_values();
       }
     v.zero_out_ghost_values();
-    grid.velocity_constraints.distribute(v);
+    grid.local_velocity_constraints.distribute(v);
     v.update_ghost_values();
   }
 
@@ -435,11 +446,9 @@ namespace impm
     for (unsigned int f = 0; f < 2 * dim; ++f)
       closed[f] = !pressure_problem.air_behind(f);
 
-    for (const unsigned int c : table.owned_cells)
+    for (const unsigned int c : mpm.occupied_cells())
       {
-        const auto &cell = table.cells[c];
-        if (points.handler.n_particles_in_cell(cell) == 0)
-          continue;
+        const auto             &cell = table.cells[c];
         std::array<double, dim> inverse_h;
         for (unsigned int d = 0; d < dim; ++d)
           inverse_h[d] = 1. / table.extents[c][d];
@@ -563,6 +572,11 @@ namespace impm
                            ? ExplicitMPM<dim>::InternalForce::deviatoric
                            : ExplicitMPM<dim>::InternalForce::none;
     mpm.viscosity      = fluid.viscosity;
+    // 3, first: the free surface needs the points only, and it gives the
+    // cells this step visits (LevelSet::region).
+    update_free_surface();
+    timer.restart();
+    mpm.update_active_region(level_set.region);
     // 1-2: P2G and v* (eq. 26).
     mpm.particle_to_grid(/*forces=*/true);
     mpm.mass.update_ghost_values();
@@ -574,9 +588,6 @@ namespace impm
     mpm.update_grid(dt, time);
     transfer_time += timer.wall_time();
 
-    // 3: the free surface.
-    update_free_surface();
-
     // 4: the pressure Poisson problem, laplacian p = (rho / dt) div v*.
     timer.restart();
     std::optional<PhaseTimer> phase;
@@ -584,8 +595,8 @@ namespace impm
     if (advected_surface) // fluid cells may have nodes without material
       extrapolate_velocity(false);
     divergence_at_centres(mpm.velocity_new, divergence);
-    laplacian.resize(divergence.size());
-    for (unsigned int c = 0; c < divergence.size(); ++c)
+    laplacian.assign(divergence.size(), 0.);
+    for (const unsigned int c : level_set.region)
       laplacian[c] = fluid.density / dt * divergence[c];
     phase.reset(); // the solve has its own phases
     pressure_problem.timer_output = mpm.timer;
@@ -597,10 +608,11 @@ namespace impm
     Vector      &v     = mpm.velocity_new;
     const double scale = dt / fluid.density;
     v.zero_out_ghost_values();
-    for (unsigned int k = 0; k < v.locally_owned_size(); ++k)
-      if (mpm.mass.local_element(k) > 0)
+    for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
+      if (const unsigned int k = mpm.active_dofs()[a];
+          mpm.mass.local_element(k) > 0)
         v.local_element(k) -= scale * gradient.local_element(k);
-    grid.velocity_constraints.distribute(v);
+    grid.local_velocity_constraints.distribute(v);
     v.update_ghost_values();
     const double dt_taken = shorten_step(dt);
 
@@ -610,9 +622,9 @@ namespace impm
       std::vector<double> &after = laplacian; // scratch
       divergence_at_centres(v, after);
       double before_2 = 0, after_2 = 0;
-      for (const unsigned int c : table.owned_cells)
+      for (const unsigned int c : level_set.region)
         {
-          if (!level_set.interior_fluid(table, c))
+          if (!table.owned[c] || !level_set.interior_fluid(table, c))
             continue;
           before_2 += divergence[c] * divergence[c];
           after_2 += after[c] * after[c];
@@ -635,7 +647,7 @@ namespace impm
     timer.restart();
     {
       PhaseTimer phase(mpm.timer, "hourglass damping");
-      hourglass.apply(grid, points, v);
+      hourglass.apply(grid, table, mpm.occupied_cells(), v);
     }
     {
       PhaseTimer phase(mpm.timer, "G2P");
@@ -707,13 +719,12 @@ namespace impm
     // this cheap bound shows that no point crosses a cell, and the points
     // need not be visited.
     double bound = 0;
-    for (const unsigned int c : table.owned_cells)
-      if (points.handler.n_particles_in_cell(table.cells[c]) > 0)
-        for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
-          for (unsigned int d = 0; d < dim; ++d)
-            bound = std::max(bound,
-                             std::abs(v(cell_dofs[c][vertex][d])) /
-                               table.extents[c][d]);
+    for (const unsigned int c : mpm.occupied_cells())
+      for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
+        for (unsigned int d = 0; d < dim; ++d)
+          bound = std::max(bound,
+                           std::abs(v(cell_dofs[c][vertex][d])) /
+                             table.extents[c][d]);
     bound = Utilities::MPI::max(bound, table.communicator);
     if (!(bound * dt > 1))
       return dt;
@@ -722,15 +733,14 @@ namespace impm
     // is no measure: one with a tiny mass may be far off, and the points
     // near it hardly see it.)
     double speed = 0;
-    for (const unsigned int c : table.owned_cells)
-      if (points.handler.n_particles_in_cell(table.cells[c]) > 0)
-        for (const auto &particle :
-             points.handler.particles_in_cell(table.cells[c]))
-          {
-            const Tensor<1, dim> u = velocity_at(c, particle.get_location());
-            for (unsigned int d = 0; d < dim; ++d)
-              speed = std::max(speed, std::abs(u[d]) / table.extents[c][d]);
-          }
+    for (const unsigned int c : mpm.occupied_cells())
+      for (const auto &particle :
+           points.handler.particles_in_cell(table.cells[c]))
+        {
+          const Tensor<1, dim> u = velocity_at(c, particle.get_location());
+          for (unsigned int d = 0; d < dim; ++d)
+            speed = std::max(speed, std::abs(u[d]) / table.extents[c][d]);
+        }
     speed = Utilities::MPI::max(speed, table.communicator);
     if (!(speed * dt > 1))
       return dt;
@@ -752,12 +762,13 @@ namespace impm
     // pressure of (rho / dt) div v*, up to the correction of div v^n).
     const double ratio = shorten_to_cfl / (speed * dt);
     v.zero_out_ghost_values();
-    for (unsigned int k = 0; k < v.locally_owned_size(); ++k)
-      if (mpm.mass.local_element(k) > 0)
+    for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
+      if (const unsigned int k = mpm.active_dofs()[a];
+          mpm.mass.local_element(k) > 0)
         v.local_element(k) =
           mpm.velocity_old.local_element(k) +
           ratio * (v.local_element(k) - mpm.velocity_old.local_element(k));
-    grid.velocity_constraints.distribute(v);
+    grid.local_velocity_constraints.distribute(v);
     v.update_ghost_values();
     ++n_shortened_steps;
     return ratio * dt;

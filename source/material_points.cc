@@ -7,6 +7,7 @@
 #include <impm/exceptions.h>
 #include <impm/material_points.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -281,17 +282,36 @@ namespace impm
     // (sort_particles_into_subdomains_and_cells), which bounded the step.
     table.update(grid.get_triangulation());
     std::vector<particle_iterator> leaving;
-    for (const unsigned int c : table.owned_cells)
+    for (const unsigned int c : occupied_cells())
       {
-        const auto &cell = table.cells[c];
-        if (handler.n_particles_in_cell(cell) == 0)
-          continue;
-        const auto range = handler.particles_in_cell(cell);
+        const auto range = handler.particles_in_cell(table.cells[c]);
         for (auto p = range.begin(); p != range.end(); ++p)
           if (!locate_in_cell(*p, table.lower[c], table.extents[c]))
             leaving.push_back(p);
       }
     relocate(grid, table, time, leaving);
+  }
+
+  template <int dim>
+  std::vector<unsigned int>
+  MaterialPoints<dim>::occupied_cells(const bool with_ghosts) const
+  {
+    std::vector<unsigned int> cells;
+    // The handler keeps one entry per non-empty cell; the end of a cell's
+    // range is the first point of the next one.
+    const auto walk = [&](auto p, const auto end) {
+      while (p != end)
+        {
+          const auto cell = p->get_surrounding_cell();
+          cells.push_back(cell->active_cell_index());
+          p = handler.particles_in_cell(cell).end();
+        }
+    };
+    walk(handler.begin(), handler.end());
+    if (with_ghosts)
+      walk(handler.begin_ghost(), handler.end_ghost());
+    std::sort(cells.begin(), cells.end());
+    return cells;
   }
 
   template <int dim>

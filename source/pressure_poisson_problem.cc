@@ -9,9 +9,8 @@
 #include <impm/phase_timer.h>
 #include <impm/pressure_poisson_problem.h>
 
-#include <optional>
-
 #include <algorithm>
+#include <optional>
 #include <sstream>
 
 namespace impm
@@ -27,9 +26,11 @@ namespace impm
       std::vector<std::pair<types::global_dof_index, double>> entries;
       for (unsigned int i = 0; i < columns.size(); ++i)
         entries.emplace_back(columns[i], values[i]);
-      std::sort(entries.begin(), entries.end(), [](const auto &a, const auto &b) {
-        return a.first < b.first;
-      });
+      std::sort(entries.begin(),
+                entries.end(),
+                [](const auto &a, const auto &b) {
+                  return a.first < b.first;
+                });
       columns.clear();
       values.clear();
       for (const auto &[column, value] : entries)
@@ -46,9 +47,9 @@ namespace impm
   template <int dim>
   bool
   PressurePoissonProblem<dim>::hanging_face_is_fluid(
-    const CellTable<dim>                 &table,
-    const typename CellTable<dim>::Face  &face,
-    const unsigned int                    cell) const
+    const CellTable<dim>                &table,
+    const typename CellTable<dim>::Face &face,
+    const unsigned int                   cell) const
   {
     if (face.group_end == face.group_begin || face.neighbor < 0)
       return false;
@@ -95,9 +96,9 @@ namespace impm
   PressurePoissonProblem<dim>::parse_parameters(ParameterHandler &prm)
   {
     prm.enter_subsection("Pressure solver");
-    relative_tolerance = prm.get_double("Relative tolerance");
-    maximum_iterations = prm.get_integer("Maximum iterations");
-    use_amg            = prm.get("Preconditioner") == "AMG";
+    relative_tolerance   = prm.get_double("Relative tolerance");
+    maximum_iterations   = prm.get_integer("Maximum iterations");
+    use_amg              = prm.get("Preconditioner") == "AMG";
     reuse_preconditioner = prm.get_bool("Reuse preconditioner");
     prm.leave_subsection();
     if (!(relative_tolerance > 0 && relative_tolerance < 1))
@@ -108,9 +109,9 @@ namespace impm
 
   template <int dim>
   void
-  PressurePoissonProblem<dim>::throw_not_converged(const int    n_cells,
+  PressurePoissonProblem<dim>::throw_not_converged(const int          n_cells,
                                                    const unsigned int steps,
-                                                   const double residual,
+                                                   const double       residual,
                                                    const double tolerance) const
   {
     std::ostringstream message;
@@ -129,24 +130,24 @@ namespace impm
                                      const LevelSet<dim>       &level_set,
                                      const std::vector<double> &laplacian)
   {
-    const MPI_Comm     comm = table.communicator;
-    const unsigned int n    = table.n_cells();
-    Timer              timer;
+    const MPI_Comm            comm = table.communicator;
+    const unsigned int        n    = table.n_cells();
+    Timer                     timer;
     std::optional<PhaseTimer> phase;
     phase.emplace(timer_output, "assembly");
 
     // Number the fluid cells: owned ones contiguously per rank.
     global_index.assign(n, -1);
     int n_local = 0;
-    for (const unsigned int c : table.owned_cells)
-      if (level_set.type[c] == CellType::fluid)
+    for (const unsigned int c : level_set.region)
+      if (table.owned[c] && level_set.type[c] == CellType::fluid)
         global_index[c] = n_local++;
     int offset = 0;
     MPI_Exscan(&n_local, &offset, 1, MPI_INT, MPI_SUM, comm);
     if (Utilities::MPI::this_mpi_process(comm) == 0)
       offset = 0;
-    for (const unsigned int c : table.owned_cells)
-      if (global_index[c] >= 0)
+    for (const unsigned int c : level_set.region)
+      if (table.owned[c] && global_index[c] >= 0)
         global_index[c] += offset;
     table.exchange_to_ghosts(global_index);
     const int n_global = Utilities::MPI::sum(n_local, comm);
@@ -174,8 +175,8 @@ namespace impm
         TrilinosWrappers::SparsityPattern sparsity(owned_rows,
                                                    owned_rows,
                                                    comm);
-        for (const unsigned int c : table.owned_cells)
-          if (global_index[c] >= 0)
+        for (const unsigned int c : level_set.region)
+          if (table.owned[c] && global_index[c] >= 0)
             {
               sparsity.add(global_index[c], global_index[c]);
               for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
@@ -199,10 +200,10 @@ namespace impm
     matrix = 0;
     std::vector<types::global_dof_index> columns;
     std::vector<double>                  values;
-    for (const unsigned int c : table.owned_cells)
+    for (const unsigned int c : level_set.region)
       {
         const int row = global_index[c];
-        if (row < 0)
+        if (row < 0 || !table.owned[c])
           continue;
         columns.assign(1, row);
         values.assign(1, 0.);
@@ -297,7 +298,8 @@ namespace impm
         }
       else
         {
-          auto jacobi = std::make_unique<TrilinosWrappers::PreconditionJacobi>();
+          auto jacobi =
+            std::make_unique<TrilinosWrappers::PreconditionJacobi>();
           jacobi->initialize(matrix);
           preconditioner = std::move(jacobi);
         }
@@ -310,8 +312,8 @@ namespace impm
     // steps). So a reused hierarchy gets a budget of 2 x + 10 the
     // iterations of its own first solve; past it, or when the budget is
     // exceeded, it is rebuilt and the solve repeated.
-    bool reused = same_cells && reuse_preconditioner && preconditioner &&
-                  !rebuild_next;
+    bool reused =
+      same_cells && reuse_preconditioner && preconditioner && !rebuild_next;
     if (!reused)
       set_up_preconditioner();
     rebuild_next = false;
@@ -319,7 +321,7 @@ namespace impm
     const double rhs_norm   = rhs.l2_norm();
     unsigned int iterations = 0;
     const auto   cg_solve   = [&](const unsigned int limit) {
-      SolverControl control(limit,
+      SolverControl                           control(limit,
                             relative_tolerance * rhs_norm,
                             /*log_history=*/false,
                             /*log_result=*/false);
@@ -334,15 +336,17 @@ namespace impm
         const TrilinosWrappers::MPI::Vector start = solution;
         try
           {
-            iterations = cg_solve(
-              reused ? std::min(maximum_iterations,
-                                2 * iterations_after_setup + 10) :
-                       maximum_iterations);
+            iterations =
+              cg_solve(reused ? std::min(maximum_iterations,
+                                         2 * iterations_after_setup + 10)
+                              : maximum_iterations);
           }
         catch (const SolverControl::NoConvergence &e)
           {
             if (!reused)
-              throw_not_converged(n_global, e.last_step, e.last_residual,
+              throw_not_converged(n_global,
+                                  e.last_step,
+                                  e.last_residual,
                                   relative_tolerance * rhs_norm);
             cg_time += cg_timer.wall_time();
             phase.reset();
@@ -357,7 +361,9 @@ namespace impm
               }
             catch (const SolverControl::NoConvergence &e2)
               {
-                throw_not_converged(n_global, e2.last_step, e2.last_residual,
+                throw_not_converged(n_global,
+                                    e2.last_step,
+                                    e2.last_residual,
                                     relative_tolerance * rhs_norm);
               }
           }
@@ -371,8 +377,8 @@ namespace impm
     cg_time += cg_timer.wall_time();
     phase.reset();
 
-    for (const unsigned int c : table.owned_cells)
-      if (global_index[c] >= 0)
+    for (const unsigned int c : level_set.region)
+      if (table.owned[c] && global_index[c] >= 0)
         pressure[c] = solution(global_index[c]);
     table.exchange_to_ghosts(pressure);
 

@@ -477,6 +477,7 @@ namespace impm
     mpm->timer                      = nullptr;
     // Nodal fields for the grid output: the P2G of the present state.
     update_cell_fields();
+    mpm->extend_active_region(); // the points' cells after the sort
     mpm->particle_to_grid();
     std::vector<double> row = {
       time,

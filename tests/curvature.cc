@@ -48,6 +48,9 @@ namespace
     impm::LevelSet<dim> level_set;
     level_set.phi.resize(table.n_cells());
     level_set.type.resize(table.n_cells());
+    for (unsigned int c = 0; c < table.n_cells(); ++c) // the whole grid
+      if (table.relevant[c])
+        level_set.region.push_back(c);
     for (unsigned int c = 0; c < table.n_cells(); ++c)
       {
         level_set.phi[c] = (table.centres[c] - centre).norm() - R;

@@ -37,7 +37,7 @@ check()
   std::map<types::global_dof_index, Point<dim>> support;
   DoFTools::map_dofs_to_support_points(grid.mapping, grid.dof_handler, support);
   // The component of each dof from the finite element.
-  std::vector<unsigned int> dof_component(grid.dof_handler.n_dofs());
+  std::vector<unsigned int>            dof_component(grid.dof_handler.n_dofs());
   std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
   for (const auto &cell : grid.dof_handler.active_cell_iterators())
     {
@@ -60,8 +60,7 @@ check()
     return value;
   };
 
-  std::vector<std::pair<std::string, unsigned int>> modes = {
-    {"xy mode", 3u}};
+  std::vector<std::pair<std::string, unsigned int>> modes = {{"xy mode", 3u}};
   if (dim == 3)
     {
       modes.push_back({"xyz mode", 7u});
@@ -72,23 +71,27 @@ check()
     for (const bool with_linear : {false, true})
       {
         for (const auto &[i, x] : support)
-          v(i) = sign(x, mask) + (with_linear ? linear(x, dof_component[i]) : 0.);
+          v(i) =
+            sign(x, mask) + (with_linear ? linear(x, dof_component[i]) : 0.);
         v.update_ghost_values();
-        sim->impm->hourglass.apply(grid, sim->points, v);
+        sim->impm->hourglass.apply(grid,
+                                   sim->cells,
+                                   sim->points.occupied_cells(),
+                                   v);
         double worst = 0;
         for (const auto &[i, x] : support)
           worst = std::max(worst,
-                           std::abs(v(i) - predicted * sign(x, mask) -
-                                    (with_linear ? linear(x, dof_component[i]) :
-                                                   0.)));
+                           std::abs(
+                             v(i) - predicted * sign(x, mask) -
+                             (with_linear ? linear(x, dof_component[i]) : 0.)));
         deallog << dim << "D " << name << (with_linear ? " + linear" : "")
-                << ": factor " << predicted << " at every node: "
-                << yes_no(worst < 1e-12) << std::endl;
+                << ": factor " << predicted
+                << " at every node: " << yes_no(worst < 1e-12) << std::endl;
       }
   for (const auto &[i, x] : support)
     v(i) = linear(x, dof_component[i]);
   v.update_ghost_values();
-  sim->impm->hourglass.apply(grid, sim->points, v);
+  sim->impm->hourglass.apply(grid, sim->cells, sim->points.occupied_cells(), v);
   double worst = 0;
   for (const auto &[i, x] : support)
     worst = std::max(worst, std::abs(v(i) - linear(x, dof_component[i])));

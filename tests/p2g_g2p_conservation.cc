@@ -73,6 +73,7 @@ check(const unsigned int refinement_levels)
   particle_momentum = Utilities::MPI::sum(particle_momentum, MPI_COMM_WORLD);
 
   auto &mpm = *sim->mpm;
+  mpm.update_active_region();
   mpm.particle_to_grid();
   // Sums over nodes: component 0 of the mass vector holds m_I once per node.
   double         nodal_mass = 0;

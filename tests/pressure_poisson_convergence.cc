@@ -29,8 +29,8 @@
 
 namespace
 {
-  const double     R = 0.35;
-  const Point<2>   centre(0.5, 0.5);
+  const double   R = 0.35;
+  const Point<2> centre(0.5, 0.5);
   double
   exact(const Point<2> &x)
   {
@@ -61,13 +61,16 @@ namespace
     impm::LevelSet<2> level_set;
     level_set.phi.resize(table.n_cells());
     level_set.type.resize(table.n_cells());
+    for (unsigned int c = 0; c < table.n_cells(); ++c) // the whole grid
+      if (table.relevant[c])
+        level_set.region.push_back(c);
     std::vector<double> rhs(table.n_cells());
     for (unsigned int c = 0; c < table.n_cells(); ++c)
       {
-        level_set.phi[c]  = (table.centres[c] - centre).norm() - R;
-        level_set.type[c] = level_set.phi[c] < 0 ? impm::CellType::fluid :
-                                                   impm::CellType::air;
-        rhs[c]            = laplacian(table.centres[c]);
+        level_set.phi[c] = (table.centres[c] - centre).norm() - R;
+        level_set.type[c] =
+          level_set.phi[c] < 0 ? impm::CellType::fluid : impm::CellType::air;
+        rhs[c] = laplacian(table.centres[c]);
       }
     impm::PressurePoissonProblem<2> problem;
     problem.boundary_types.fill(impm::BoundaryType::free_slip);
@@ -79,7 +82,8 @@ namespace
       {
         if (level_set.type[c] != impm::CellType::fluid)
           continue;
-        const double e = std::abs(problem.pressure[c] - exact(table.centres[c]));
+        const double e =
+          std::abs(problem.pressure[c] - exact(table.centres[c]));
         const double V = table.extents[c][0] * table.extents[c][1];
         sum2 += e * e * V;
         volume += V;
@@ -107,9 +111,8 @@ main(int argc, char **argv)
       for (unsigned int k = 4; k <= 8; ++k)
         {
           const auto e = errors(k, refined);
-          deallog << "cells per side " << (1u << k) << ": L2 error "
-                  << e.first << ", max error away from the surface "
-                  << e.second;
+          deallog << "cells per side " << (1u << k) << ": L2 error " << e.first
+                  << ", max error away from the surface " << e.second;
           if (k > 4)
             {
               const double rate_all = std::log2(previous.first / e.first);

@@ -13,6 +13,8 @@
 #include <deal.II/fe/mapping_cartesian.h>
 #include <deal.II/grid/tria.h>
 
+#include <impm/nodal_constraints.h>
+
 #include <array>
 #include <memory>
 #include <string>
@@ -116,6 +118,10 @@ namespace impm
     AffineConstraints<double> hanging_node_constraints;
     /// Hanging nodes and the velocity conditions of the walls.
     AffineConstraints<double> velocity_constraints;
+    /// The two in the nodal vectors' local storage: the per-step
+    /// distribute() calls go through these (NodalConstraints).
+    NodalConstraints local_hanging_node_constraints;
+    NodalConstraints local_velocity_constraints;
     /// local_dof[v][c]: cell-local dof of vertex v, component c.
     std::array<std::array<unsigned int, dim>, vertices_per_cell> local_dof;
   };

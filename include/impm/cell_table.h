@@ -5,9 +5,8 @@
 
 #include <deal.II/grid/tria.h>
 
-#include <boost/signals2/connection.hpp>
-
 #include <array>
+#include <boost/signals2/connection.hpp>
 #include <vector>
 
 namespace impm
@@ -32,15 +31,15 @@ namespace impm
     /// One face of a cell towards one neighbour (or the boundary).
     struct Face
     {
-      int neighbor; ///< active cell index, or -1 at the boundary
+      int           neighbor;    ///< active cell index, or -1 at the boundary
       unsigned char direction;   ///< the coordinate the face is normal to
       unsigned char upper;       ///< 1 if the face is the cell's upper one
       unsigned char boundary_id; ///< at the boundary: 0..2 dim-1
       /// The neighbour is on the same level (0), coarser (1), finer (2);
       /// 3 at the boundary.
       unsigned char relation;
-      double        area;        ///< the (sub)face area
-      double        distance;    ///< centre-to-centre (boundary: extent)
+      double        area;     ///< the (sub)face area
+      double        distance; ///< centre-to-centre (boundary: extent)
       /// At a hanging face (relation 1 or 2): the fine cells on it,
       /// group_cells[group_begin .. group_end), each with the area fraction
       /// 1 / 2^(dim-1); the coarse cell is `neighbor` (relation 1) or this
@@ -99,15 +98,24 @@ namespace impm
     int
     find_near(const unsigned int c, const Point<dim> &p) const;
 
+    /**
+     * The cells within @p rings layers of vertex neighbours of the
+     * @p seeds (the seeds included; locally owned and ghost cells), in
+     * increasing order. Its cost is that of the cells it returns.
+     */
+    std::vector<unsigned int>
+    dilate(const std::vector<unsigned int> &seeds,
+           const unsigned int               rings) const;
+
     /// Copies the owners' values of @p data onto the ghost cells.
     template <typename T>
     void
     exchange_to_ghosts(std::vector<T> &data) const;
 
     std::vector<typename Triangulation<dim>::active_cell_iterator> cells;
-    std::vector<Point<dim>>                                       centres;
-    std::vector<Point<dim>>                                       lower;
-    std::vector<std::array<double, dim>>                          extents;
+    std::vector<Point<dim>>                                        centres;
+    std::vector<Point<dim>>                                        lower;
+    std::vector<std::array<double, dim>>                           extents;
     /// 1 for locally owned cells, 0 for ghost and artificial ones.
     std::vector<unsigned char> owned;
     /// 1 for locally owned and ghost cells.
@@ -116,14 +124,19 @@ namespace impm
     MPI_Comm communicator = MPI_COMM_SELF;
     /// The locally owned cells, in the triangulation's order.
     std::vector<unsigned int> owned_cells;
+    /// The ghost cells, in the triangulation's order.
+    std::vector<unsigned int> ghost_cells;
 
   private:
-    const Triangulation<dim>        *triangulation = nullptr;
-    bool                             changed       = true;
-    boost::signals2::connection      connection;
-    std::vector<unsigned int>        face_start;
-    std::vector<Face>                faces;
-    std::vector<unsigned int>        vertex_neighbor_start;
-    std::vector<unsigned int>        vertex_neighbors;
+    const Triangulation<dim>   *triangulation = nullptr;
+    bool                        changed       = true;
+    boost::signals2::connection connection;
+    std::vector<unsigned int>   face_start;
+    std::vector<Face>           faces;
+    std::vector<unsigned int>   vertex_neighbor_start;
+    std::vector<unsigned int>   vertex_neighbors;
+    /// dilate()'s marks: a cell is in the set when its mark is mark_value.
+    mutable std::vector<unsigned int> marks;
+    mutable unsigned int              mark_value = 0;
   };
 } // namespace impm

@@ -70,8 +70,53 @@ namespace impm
     void
     reinit_nodal_fields();
 
-    /// Mass, momentum and (with @p forces) internal and external force;
-    /// with @p collect_time_step_sums also the sums of time_step_sums.
+    /**
+     * Before a step's first P2G: the cells that hold points (the particle
+     * loops visit these only) and the nodal entries the step may touch: the
+     * vertices of the locally owned cells among @p node_cells (the cells
+     * with points when empty), with the masters of their hanging nodes;
+     * with GIMP, whose weights reach beyond a point's cell, every entry.
+     * The entries of the last region that are not in this one are zeroed
+     * in every vector of nodal_fields, so that these vectors are zero
+     * outside the region and the grid loops visit the region only: empty
+     * space around a scene costs nothing per step (issue 6).
+     */
+    void
+    update_active_region(const std::vector<unsigned int> &node_cells = {});
+
+    /// After the points moved (the sort): the cells with points anew, and
+    /// their nodal entries added to the region, for a P2G of the present
+    /// state (the output's). Nothing is zeroed; the next
+    /// update_active_region() zeroes all of it.
+    void
+    extend_active_region();
+
+    /// The owned cells with points (CellTable indices, increasing), from
+    /// the last update_active_region().
+    const std::vector<unsigned int> &
+    occupied_cells() const
+    {
+      return occupied;
+    }
+
+    /// The region's nodal entries as indices into the vectors' local
+    /// storage, increasing: the locally owned ones first, n_active_owned of
+    /// them, then ghost ones.
+    const std::vector<unsigned int> &
+    active_dofs() const
+    {
+      return active;
+    }
+    unsigned int n_active_owned = 0;
+
+    /// The vectors (with the layout of mass) kept zero outside the region;
+    /// the nodal vectors of this class, and those a caller adds.
+    std::vector<Vector *> nodal_fields;
+
+    /// Mass, momentum and (with @p forces) internal and external force,
+    /// over the cells of the last update_active_region() or
+    /// extend_active_region(); with @p collect_time_step_sums also the sums
+    /// of time_step_sums.
     void
     particle_to_grid(const bool forces                 = true,
                      const bool collect_time_step_sums = false);
@@ -226,7 +271,7 @@ namespace impm
     void
     check_volumes(const InvertedVolumes &inverted, const double dt) const;
 
-    /// The DoFHandler iterator of the j-th locally owned cell.
+    /// The DoFHandler iterator of cell @p c of the CellTable.
     typename DoFHandler<dim>::active_cell_iterator
     dof_cell(const unsigned int j) const;
 
@@ -253,11 +298,23 @@ namespace impm
       return values;
     }
 
-    /// Per locally owned cell (CellTable::owned_cells order): its nodal
-    /// entries as indices into the vectors' local storage, vertex-major,
-    /// and whether any of them is a hanging node.
+    /// Per locally owned cell (CellTable index; empty for the others): its
+    /// nodal entries as indices into the vectors' local storage,
+    /// vertex-major, and whether any of them is a hanging node.
     std::vector<std::array<unsigned int, n_vertices * dim>> cell_dofs;
     std::vector<unsigned char>                              cell_constrained;
+
+    /// Adds the nodal entries of the owned cells among @p node_cells to
+    /// the region.
+    void
+    add_active_dofs(const std::vector<unsigned int> &node_cells);
+
+    /// The active region (update_active_region()); dof_marks[i] ==
+    /// mark_value marks entry i as in it.
+    std::vector<unsigned int> occupied;
+    std::vector<unsigned int> active;
+    std::vector<unsigned int> dof_marks;
+    unsigned int              mark_value = 0;
 
     /// Whether the last P2G collected viscous_diagonal.
     bool                                             viscous_floor = false;

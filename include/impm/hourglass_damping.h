@@ -5,7 +5,7 @@
 #include <deal.II/lac/la_parallel_vector.h>
 
 #include <impm/background_grid.h>
-#include <impm/material_points.h>
+#include <impm/cell_table.h>
 
 #include <array>
 
@@ -34,8 +34,7 @@ namespace impm
   public:
     static constexpr unsigned int n_vertices = 1u << dim;
     /// Modes per velocity component: 1 in 2D, 4 in 3D.
-    static constexpr unsigned int n_modes =
-      dim == 1 ? 0 : (dim == 2 ? 1 : 4);
+    static constexpr unsigned int n_modes = dim == 1 ? 0 : (dim == 2 ? 1 : 4);
 
     HourglassDamping();
 
@@ -47,18 +46,20 @@ namespace impm
     }
 
     /// Damps @p velocity (ghosted, owned values changed, ghosts updated) on
-    /// the locally owned cells that hold material points. The velocity
+    /// @p cells, the locally owned cells that hold material points
+    /// (MaterialPoints::occupied_cells(), indices of @p table). The velocity
     /// conditions are for the caller to apply afterwards.
     void
     apply(const BackgroundGrid<dim>                  &grid,
-          const MaterialPoints<dim>                  &points,
+          const CellTable<dim>                       &table,
+          const std::vector<unsigned int>            &cells,
           LinearAlgebra::distributed::Vector<double> &velocity) const;
 
     double alpha = 0.05;
 
   private:
     std::array<std::array<double, n_vertices>, (n_modes > 0 ? n_modes : 1)>
-      modes;
+                                                       modes;
     mutable LinearAlgebra::distributed::Vector<double> correction, count;
   };
 } // namespace impm

@@ -145,8 +145,8 @@ namespace impm
     HourglassDamping<dim>       hourglass;
     /// The mean curvature of the surface; computed only with surface
     /// tension.
-    Curvature<dim>              curvature;
-    double                      pic_fraction = 0.03;
+    Curvature<dim> curvature;
+    double         pic_fraction = 0.03;
 
     /// The largest point acceleration |sum N (v^{n+1} - v^n)| / dt of the
     /// last step (0 before the first).
@@ -158,7 +158,7 @@ namespace impm
     /// field is not exactly divergence free; largest and mean.
     double       divergence_ratio_max = 0, divergence_ratio_sum = 0;
     double       last_divergence_ratio = 0;
-    unsigned int n_divergence_ratios  = 0;
+    unsigned int n_divergence_ratios   = 0;
 
     /// Wall seconds per part of the step (this rank).
     double level_set_time = 0, pressure_time = 0, transfer_time = 0;
@@ -170,7 +170,7 @@ namespace impm
     /// The advected surface: eq. 35 with the new grid velocity over @p dt,
     /// reinitialisation, cell types.
     void
-    advect_free_surface(const double dt);
+                                advect_free_surface(const double dt);
     AdvectedLevelSet<dim>       advected;
     LevelSet<dim>               particle_surface;
     bool                        surface_initialized = false;
@@ -198,11 +198,21 @@ namespace impm
     const Tensor<1, dim>       gravity;
 
     /// Per cell of the table, its velocity dofs [vertex][component].
-    std::vector<std::array<std::array<types::global_dof_index, dim>,
-                           (1u << dim)>>
+    std::vector<
+      std::array<std::array<types::global_dof_index, dim>, (1u << dim)>>
                         cell_dofs;
     unsigned int        dof_cache_generation = 0;
     std::vector<double> divergence, laplacian;
     Vector              gradient, weight, fluid_node;
+
+    /// Zeroes @p field (one of mpm.nodal_fields, so zero outside the
+    /// active region already) on the region and on the ghost entries.
+    void
+    zero_in_region(Vector &field) const
+    {
+      for (const unsigned int i : mpm.active_dofs())
+        field.local_element(i) = 0;
+      field.zero_out_ghost_values();
+    }
   };
 } // namespace impm

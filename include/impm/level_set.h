@@ -29,8 +29,8 @@ namespace impm
    * 1. the distance d_C from each cell centre to the union of the particle
    *    domains (boxes of half-length l_p = V_p^{1/dim} / 2, GIMP's eq. 10),
    *    over the particles of the cell and of its vertex neighbours;
-   * 2. the covering set {d < r} with r = half the finest cell edge (eq. 33-34 with
-   *    the particle domain in place of its centre): psi = d - r outside it;
+   * 2. the covering set {d < r} with r = half the finest cell edge (eq. 33-34
+   * with the particle domain in place of its centre): psi = d - r outside it;
    *    inside, psi by the fast sweeping method's upwind (Godunov) update of
    *    |grad psi| = 1, swept from the outside inwards over a band of cells
    *    (gaps narrower than 2 r are closed);
@@ -61,12 +61,34 @@ namespace impm
       return true;
     }
 
-    /// phi at the cell centres (owned and ghost cells; far cells hold
-    /// +-far_value).
+    /**
+     * The cells within three layers of vertex neighbours of the cells with
+     * points (locally owned and ghost ones, increasing), and the distance d
+     * in the first layer (step 1 of compute(); collective): every cell whose
+     * phi compute() sets from the points, and the neighbours the surface
+     * terms read. Fluid cells lie in the first layer, the air cells next to
+     * them in the second, the stencils of the curvature and of the
+     * velocity extrapolation in the third. Outside, phi = 2 times the
+     * finest cell edge and the type is air, and the per-step loops of iMPM
+     * visit these cells only (issue 6: empty space costs nothing).
+     */
+    void
+    update_region(const CellTable<dim> &table, MaterialPoints<dim> &points);
+    std::vector<unsigned int> region;
+
+    /// phi at the cell centres (owned and ghost cells).
     std::vector<double>   phi;
     std::vector<CellType> type;
 
     /// Number of band sweeps inside the covering set.
     static constexpr unsigned int n_sweeps = 4;
+
+  private:
+    /// The distance d and the depth u of compute() (scratch).
+    std::vector<double> d, u;
+    /// Half the finest cell edge over all ranks, for the table generation
+    /// r_generation.
+    double       r_min        = 0;
+    unsigned int r_generation = ~0u;
   };
 } // namespace impm

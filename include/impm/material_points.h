@@ -113,6 +113,18 @@ namespace impm
     points_on_lower_ranks(const unsigned long long n_local,
                           const MPI_Comm           communicator);
 
+    /**
+     * The active cell indices of the cells that hold points, in increasing
+     * order (the triangulation's order, so that sums over them add up in the
+     * same order as a loop over all cells): the locally owned cells, and
+     * with @p with_ghosts also the ghost cells that hold ghost points. Built
+     * from ParticleHandler's list of non-empty cells, so its cost is that of
+     * the points' cells, not of the grid: every per-step loop starts from
+     * these cells, and empty space costs nothing (issue 6).
+     */
+    std::vector<unsigned int>
+    occupied_cells(const bool with_ghosts = false) const;
+
     /// Particles removed through open faces so far (all ranks).
     unsigned long long
     n_removed() const
