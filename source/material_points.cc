@@ -442,13 +442,18 @@ namespace impm
       }
 
     n_removed_total += Utilities::MPI::sum(removed, grid.communicator);
-    const std::vector<std::string> messages =
-      Utilities::MPI::all_gather(grid.communicator, failure.str());
-    std::string all;
-    for (const auto &m : messages)
-      all += m;
-    if (!all.empty())
-      throw RunFailure(all);
+    // The messages are gathered only when there is one: the gather of
+    // strings costs more than the rest of the sort of a small scene.
+    if (Utilities::MPI::max(failure.str().empty() ? 0u : 1u,
+                            grid.communicator) > 0)
+      {
+        const std::vector<std::string> messages =
+          Utilities::MPI::all_gather(grid.communicator, failure.str());
+        std::string all;
+        for (const auto &m : messages)
+          all += m;
+        throw RunFailure(all);
+      }
   }
 
   template class MaterialPoints<1>;
