@@ -192,10 +192,15 @@ namespace impm
                   partitioner.is_ghost_entry(entry.first))
                 add(partitioner.global_to_local(entry.first));
       }
-    std::sort(active.begin(), active.end());
-    n_active_owned = std::lower_bound(active.begin(),
-                                      active.end(),
-                                      mass.locally_owned_size()) -
+    // The owned entries first; the order within does not matter (every
+    // loop over them is entry by entry), and a sort would cost more than
+    // the rest of this function at 10^6 points.
+    const unsigned int n_owned = mass.locally_owned_size();
+    n_active_owned             = std::partition(active.begin(),
+                                    active.end(),
+                                    [n_owned](const unsigned int i) {
+                                      return i < n_owned;
+                                    }) -
                      active.begin();
   }
 

@@ -310,7 +310,10 @@ namespace impm
     walk(handler.begin(), handler.end());
     if (with_ghosts)
       walk(handler.begin_ghost(), handler.end_ghost());
-    std::sort(cells.begin(), cells.end());
+    // The handler's list is in cell order after its own sort; insertions
+    // into empty cells since then may break that order.
+    if (!std::is_sorted(cells.begin(), cells.end()))
+      std::sort(cells.begin(), cells.end());
     return cells;
   }
 

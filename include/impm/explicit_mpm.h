@@ -100,8 +100,8 @@ namespace impm
     }
 
     /// The region's nodal entries as indices into the vectors' local
-    /// storage, increasing: the locally owned ones first, n_active_owned of
-    /// them, then ghost ones.
+    /// storage: the locally owned ones first, n_active_owned of them, then
+    /// ghost ones.
     const std::vector<unsigned int> &
     active_dofs() const
     {
