@@ -191,43 +191,6 @@ namespace impm
   }
 
   template <int dim>
-  std::vector<unsigned int>
-  CellTable<dim>::dilate(const std::vector<unsigned int> &seeds,
-                         const unsigned int               rings) const
-  {
-    if (marks.size() != n_cells() || mark_value == ~0u)
-      {
-        marks.assign(n_cells(), 0);
-        mark_value = 0;
-      }
-    ++mark_value;
-    std::vector<unsigned int> result;
-    for (const unsigned int c : seeds)
-      if (marks[c] != mark_value)
-        {
-          marks[c] = mark_value;
-          result.push_back(c);
-        }
-    std::size_t ring_begin = 0;
-    for (unsigned int ring = 0; ring < rings; ++ring)
-      {
-        const std::size_t ring_end = result.size();
-        for (std::size_t i = ring_begin; i < ring_end; ++i)
-          for (auto k = vertex_neighbors_begin(result[i]);
-               k != vertex_neighbors_end(result[i]);
-               ++k)
-            if (marks[*k] != mark_value)
-              {
-                marks[*k] = mark_value;
-                result.push_back(*k);
-              }
-        ring_begin = ring_end;
-      }
-    std::sort(result.begin(), result.end());
-    return result;
-  }
-
-  template <int dim>
   int
   CellTable<dim>::find_near(const unsigned int c, const Point<dim> &p) const
   {

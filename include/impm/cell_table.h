@@ -98,15 +98,6 @@ namespace impm
     int
     find_near(const unsigned int c, const Point<dim> &p) const;
 
-    /**
-     * The cells within @p rings layers of vertex neighbours of the
-     * @p seeds (the seeds included; locally owned and ghost cells), in
-     * increasing order. Its cost is that of the cells it returns.
-     */
-    std::vector<unsigned int>
-    dilate(const std::vector<unsigned int> &seeds,
-           const unsigned int               rings) const;
-
     /// Copies the owners' values of @p data onto the ghost cells.
     template <typename T>
     void
@@ -135,8 +126,5 @@ namespace impm
     std::vector<Face>           faces;
     std::vector<unsigned int>   vertex_neighbor_start;
     std::vector<unsigned int>   vertex_neighbors;
-    /// dilate()'s marks: a cell is in the set when its mark is mark_value.
-    mutable std::vector<unsigned int> marks;
-    mutable unsigned int              mark_value = 0;
   };
 } // namespace impm
