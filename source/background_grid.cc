@@ -287,6 +287,17 @@ namespace impm
   }
 
   template <int dim>
+  typename DoFHandler<dim>::active_cell_iterator
+  BackgroundGrid<dim>::dof_cell(
+    const typename Triangulation<dim>::active_cell_iterator &cell) const
+  {
+    return typename DoFHandler<dim>::active_cell_iterator(triangulation.get(),
+                                                          cell->level(),
+                                                          cell->index(),
+                                                          &dof_handler);
+  }
+
+  template <int dim>
   unsigned int
   BackgroundGrid<dim>::exit_face(const Point<dim> &p) const
   {

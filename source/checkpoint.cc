@@ -5,11 +5,11 @@
 
 #include <impm/checkpoint.h>
 #include <impm/exceptions.h>
+#include <impm/phase_timer.h>
 #include <impm/simulator.h>
 
 #include <boost/archive/text_iarchive.hpp>
 #include <boost/archive/text_oarchive.hpp>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -21,14 +21,6 @@ namespace impm
 {
   namespace
   {
-    double
-    wall_clock()
-    {
-      return std::chrono::duration<double>(
-               std::chrono::steady_clock::now().time_since_epoch())
-        .count();
-    }
-
     const char *const format_tag = "impm-checkpoint 1";
 
     /// The names of the checkpoint folders, newest first.

@@ -171,9 +171,7 @@ namespace impm
       if (mesh_displacement == nullptr)
         return cell_extents[index][d];
       const auto &cell = cells[index];
-      const typename DoFHandler<dim>::active_cell_iterator
-        dof_cell(&tria, cell->level(), cell->index(), &grid.dof_handler);
-      dof_cell->get_dof_indices(dofs);
+      grid.dof_cell(cell)->get_dof_indices(dofs);
       double shortest = std::numeric_limits<double>::infinity();
       for (unsigned int v = 0; v < GeometryInfo<dim>::vertices_per_cell; ++v)
         if (((v >> d) & 1) == 0)
@@ -326,13 +324,14 @@ namespace impm
       {
         table_connection.disconnect();
         table_triangulation = &tria;
-        table_connection =
-          tria.signals.any_change.connect([this]() { table_changed = true; });
-        table_changed = true;
+        table_connection    = tria.signals.any_change.connect([this]() {
+          table_changed = true;
+        });
+        table_changed       = true;
       }
     if (!table_changed)
       return;
-    table_changed = false;
+    table_changed        = false;
     const unsigned int n = tria.n_active_cells();
     cells.resize(n);
     cell_extents.resize(n);

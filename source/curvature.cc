@@ -75,10 +75,8 @@ namespace impm
     kappa.assign(table.n_cells(), 0.);
     if constexpr (dim == 1)
       return; // a point has no curvature
-    for (const unsigned int c : level_set.region)
+    for (const unsigned int c : level_set.owned_region)
       {
-        if (!table.owned[c])
-          continue;
         // Next to the surface: a neighbour of the other type, or a fluid
         // cell at the box (air may lie behind it).
         bool near_surface = false;

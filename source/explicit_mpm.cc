@@ -99,7 +99,7 @@ namespace impm
     cell_constrained.assign(cells.n_cells(), 0);
     for (const unsigned int j : cells.owned_cells)
       {
-        dof_cell(j)->get_dof_indices(dof_indices);
+        grid.dof_cell(cells.cells[j])->get_dof_indices(dof_indices);
         for (unsigned int v = 0; v < n_vertices; ++v)
           for (unsigned int c = 0; c < dim; ++c)
             {
@@ -202,18 +202,6 @@ namespace impm
                                       return i < n_owned;
                                     }) -
                      active.begin();
-  }
-
-  template <int dim>
-  typename DoFHandler<dim>::active_cell_iterator
-  ExplicitMPM<dim>::dof_cell(const unsigned int c) const
-  {
-    const auto &cell = cells.cells[c];
-    return
-      typename DoFHandler<dim>::active_cell_iterator(&grid.get_triangulation(),
-                                                     cell->level(),
-                                                     cell->index(),
-                                                     &grid.dof_handler);
   }
 
   template <int dim>
@@ -372,7 +360,7 @@ namespace impm
               local_force[i]       = f[a][v];
               local_diagonal[i]    = c_visc[v];
             }
-        dof_cell(c)->get_dof_indices(dof_indices);
+        grid.dof_cell(cells.cells[c])->get_dof_indices(dof_indices);
         grid.hanging_node_constraints.distribute_local_to_global(local_mass,
                                                                  dof_indices,
                                                                  mass);

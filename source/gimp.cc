@@ -56,20 +56,16 @@ namespace impm
              k != cells.vertex_neighbors_end(c);
              ++k)
           {
-            const typename DoFHandler<dim>::active_cell_iterator cell(
-              &grid.get_triangulation(),
-              cells.cells[*k]->level(),
-              cells.cells[*k]->index(),
-              &grid.dof_handler);
-            cell->get_dof_indices(dofs);
+            const auto &cell = cells.cells[*k];
+            grid.dof_cell(cell)->get_dof_indices(dofs);
             for (unsigned int v = 0; v < GeometryInfo<dim>::vertices_per_cell;
                  ++v)
               {
                 unsigned int a = 0, stride = 1;
                 for (unsigned int d = 0; d < dim; ++d, stride *= 4)
                   {
-                    const long i = std::lround(
-                      (cell->vertex(v)[d] - cells.lower[c][d]) / h);
+                    const long i =
+                      std::lround((cell->vertex(v)[d] - cells.lower[c][d]) / h);
                     a += static_cast<unsigned int>(i + 1) * stride;
                   }
                 for (unsigned int comp = 0; comp < dim; ++comp)
@@ -96,8 +92,8 @@ namespace impm
                   l,
                   value[d][i + 1],
                   derivative[d][i + 1]);
-    w.n          = 0;
-    double sum   = 0;
+    w.n                         = 0;
+    double                  sum = 0;
     std::array<double, dim> gradient_sum{};
     for (unsigned int a = 0; a < n_lattice; ++a)
       {

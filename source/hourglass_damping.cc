@@ -42,16 +42,9 @@ namespace impm
         count.reinit(velocity);
       }
     std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
-    const auto                           dof_cell = [&](const unsigned int c) {
-      return typename DoFHandler<dim>::active_cell_iterator(
-        &grid.get_triangulation(),
-        table.cells[c]->level(),
-        table.cells[c]->index(),
-        &grid.dof_handler);
-    };
     for (const unsigned int cell : cells)
       {
-        dof_cell(cell)->get_dof_indices(dofs);
+        grid.dof_cell(table.cells[cell])->get_dof_indices(dofs);
         for (unsigned int c = 0; c < dim; ++c)
           {
             std::array<double, n_vertices> delta{};
@@ -89,7 +82,7 @@ namespace impm
     const auto &partitioner = *velocity.get_partitioner();
     for (const unsigned int cell : cells)
       {
-        dof_cell(cell)->get_dof_indices(dofs);
+        grid.dof_cell(table.cells[cell])->get_dof_indices(dofs);
         for (const auto i : dofs)
           if (partitioner.in_local_range(i))
             apply_at(partitioner.global_to_local(i));

@@ -229,9 +229,9 @@ namespace impm
     constexpr unsigned int n_vertices = 1u << dim;
     const double           half_power = 1. / (1u << (dim - 1));
     div.assign(table.n_cells(), 0.);
-    for (const unsigned int c : level_set.region)
+    for (const unsigned int c : level_set.owned_region)
       {
-        if (!table.owned[c] || level_set.type[c] != CellType::fluid)
+        if (level_set.type[c] != CellType::fluid)
           continue;
         double sum = 0; // eq. 29 at the centre: dN/dx_d = +-(1/2)^(dim-1)/h_d
         for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
@@ -260,11 +260,9 @@ namespace impm
     };
     zero_in_region(grad);
     zero_in_region(weight);
-    for (const unsigned int c : level_set.region)
+    for (const unsigned int c : level_set.owned_region)
       for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
         {
-          if (!table.owned[c])
-            break;
           // Each face once: from its lower cell, from the finer side of a
           // hanging face, and at the boundary.
           if (f->relation == 2 || (f->relation == 0 && !f->upper))
@@ -335,8 +333,8 @@ namespace impm
 
     // Fluid nodes: the vertices of fluid cells.
     zero_in_region(fluid_node);
-    for (const unsigned int c : level_set.region)
-      if (table.owned[c] && level_set.type[c] == CellType::fluid)
+    for (const unsigned int c : level_set.owned_region)
+      if (level_set.type[c] == CellType::fluid)
         for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
           for (unsigned int d = 0; d < dim; ++d)
             fluid_node(cell_dofs[c][vertex][d]) = 1;
@@ -356,10 +354,8 @@ namespace impm
         };
         zero_in_region(gradient); // scratch: sums
         zero_in_region(weight);   // scratch: counts
-        for (const unsigned int c : level_set.region)
+        for (const unsigned int c : level_set.owned_region)
           {
-            if (!table.owned[c])
-              continue;
             unsigned int n_sources = 0;
             for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
               n_sources += is_source(cell_dofs[c][vertex][0]);
@@ -622,9 +618,9 @@ namespace impm
       std::vector<double> &after = laplacian; // scratch
       divergence_at_centres(v, after);
       double before_2 = 0, after_2 = 0;
-      for (const unsigned int c : level_set.region)
+      for (const unsigned int c : level_set.owned_region)
         {
-          if (!table.owned[c] || !level_set.interior_fluid(table, c))
+          if (!level_set.interior_fluid(table, c))
             continue;
           before_2 += divergence[c] * divergence[c];
           after_2 += after[c] * after[c];

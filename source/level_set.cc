@@ -136,6 +136,10 @@ namespace impm
           }
       }
     std::sort(region.begin(), region.end());
+    owned_region.clear();
+    for (const unsigned int k : region)
+      if (table.owned[k])
+        owned_region.push_back(k);
   }
 
   template <int dim>
@@ -148,10 +152,6 @@ namespace impm
     update_region(table, points); // and d in its first layer
     // The loops below visit the region's cells only; the vectors are
     // filled, not visited, outside it.
-    std::vector<unsigned int> owned_region;
-    for (const unsigned int k : region)
-      if (table.owned[k])
-        owned_region.push_back(k);
 
     // One closing radius for all cells (u of cells with different r would
     // not compare): half the finest cell edge.

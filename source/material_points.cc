@@ -293,6 +293,65 @@ namespace impm
   }
 
   template <int dim>
+  void
+  MaterialPoints<dim>::compact(const CellTable<dim> &table)
+  {
+    // The points are copied out cell by cell and inserted again into the
+    // emptied handler: its property pool starts afresh once every slot is
+    // released and hands out slots in the order of insertion. This visits
+    // the cells with points only; ParticleHandler's own sort
+    // (sort_particles_into_subdomains_and_cells, which also reorders the
+    // pool) visits every cell of the grid, and a scene in empty space paid
+    // for that.
+    const std::vector<unsigned int>    cells = occupied_cells();
+    std::vector<unsigned int>          count;
+    std::vector<types::particle_index> ids;
+    std::vector<double>                data; // x, xi, properties per point
+    const unsigned int                 n_data = 2 * dim + Props::n_properties;
+    ids.reserve(handler.n_locally_owned_particles());
+    data.reserve(n_data * handler.n_locally_owned_particles());
+    count.reserve(cells.size());
+    for (const unsigned int c : cells)
+      {
+        const auto range = handler.particles_in_cell(table.cells[c]);
+        count.push_back(0);
+        for (const auto &p : range)
+          {
+            ++count.back();
+            ids.push_back(p.get_id());
+            const Point<dim> &x  = p.get_location();
+            const Point<dim> &xi = p.get_reference_location();
+            for (unsigned int d = 0; d < dim; ++d)
+              data.push_back(x[d]);
+            for (unsigned int d = 0; d < dim; ++d)
+              data.push_back(xi[d]);
+            const auto props = p.get_properties();
+            data.insert(data.end(), props.begin(), props.end());
+          }
+      }
+    handler.clear_particles();
+    std::size_t i = 0;
+    for (std::size_t j = 0; j < cells.size(); ++j)
+      for (unsigned int k = 0; k < count[j]; ++k, ++i)
+        {
+          const double *point = data.data() + i * n_data;
+          Point<dim>    x, xi;
+          for (unsigned int d = 0; d < dim; ++d)
+            {
+              x[d]  = point[d];
+              xi[d] = point[dim + d];
+            }
+          handler.insert_particle(x,
+                                  xi,
+                                  ids[i],
+                                  table.cells[cells[j]],
+                                  ArrayView<const double>(point + 2 * dim,
+                                                          Props::n_properties));
+        }
+    handler.update_cached_numbers();
+  }
+
+  template <int dim>
   std::vector<unsigned int>
   MaterialPoints<dim>::occupied_cells(const bool with_ghosts) const
   {
@@ -427,20 +486,17 @@ namespace impm
       }
     handler.update_cached_numbers();
 
-    // A moved point's data go to whichever slot of the property pool was
-    // free, so the data of a cell's points scatter over memory as points
-    // move, and the particle loops slow down (2.7 times after 100 steps of
-    // benchmarks/explicit_3d.prm). ParticleHandler's own sort stores every
-    // cell's points contiguously again (PropertyPool::sort_memory_slots);
-    // it costs about one step, so it runs once a quarter of the points moved.
-    // (Counted over all ranks: a checkpoint restores the count, so that a
-    // resumed run compacts at the same steps.)
+    // Without compaction the particle loops of
+    // benchmarks/explicit_3d.prm were 2.7 times slower after 100 steps. A
+    // compaction costs about a step's particle pass, so it runs once a
+    // quarter of the points moved. (Counted over all ranks: a checkpoint
+    // restores the count, so that a resumed run compacts at the same steps.)
     moved_since_compaction +=
       Utilities::MPI::sum(static_cast<unsigned long long>(leaving.size()),
                           grid.communicator);
     if (moved_since_compaction > 0.25 * handler.n_global_particles())
       {
-        handler.sort_particles_into_subdomains_and_cells();
+        compact(table);
         moved_since_compaction = 0;
       }
 

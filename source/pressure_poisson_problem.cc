@@ -139,15 +139,15 @@ namespace impm
     // Number the fluid cells: owned ones contiguously per rank.
     global_index.assign(n, -1);
     int n_local = 0;
-    for (const unsigned int c : level_set.region)
-      if (table.owned[c] && level_set.type[c] == CellType::fluid)
+    for (const unsigned int c : level_set.owned_region)
+      if (level_set.type[c] == CellType::fluid)
         global_index[c] = n_local++;
     int offset = 0;
     MPI_Exscan(&n_local, &offset, 1, MPI_INT, MPI_SUM, comm);
     if (Utilities::MPI::this_mpi_process(comm) == 0)
       offset = 0;
-    for (const unsigned int c : level_set.region)
-      if (table.owned[c] && global_index[c] >= 0)
+    for (const unsigned int c : level_set.owned_region)
+      if (global_index[c] >= 0)
         global_index[c] += offset;
     table.exchange_to_ghosts(global_index);
     const int n_global = Utilities::MPI::sum(n_local, comm);
@@ -175,8 +175,8 @@ namespace impm
         TrilinosWrappers::SparsityPattern sparsity(owned_rows,
                                                    owned_rows,
                                                    comm);
-        for (const unsigned int c : level_set.region)
-          if (table.owned[c] && global_index[c] >= 0)
+        for (const unsigned int c : level_set.owned_region)
+          if (global_index[c] >= 0)
             {
               sparsity.add(global_index[c], global_index[c]);
               for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
@@ -200,10 +200,10 @@ namespace impm
     matrix = 0;
     std::vector<types::global_dof_index> columns;
     std::vector<double>                  values;
-    for (const unsigned int c : level_set.region)
+    for (const unsigned int c : level_set.owned_region)
       {
         const int row = global_index[c];
-        if (row < 0 || !table.owned[c])
+        if (row < 0)
           continue;
         columns.assign(1, row);
         values.assign(1, 0.);
@@ -377,8 +377,8 @@ namespace impm
     cg_time += cg_timer.wall_time();
     phase.reset();
 
-    for (const unsigned int c : level_set.region)
-      if (table.owned[c] && global_index[c] >= 0)
+    for (const unsigned int c : level_set.owned_region)
+      if (global_index[c] >= 0)
         pressure[c] = solution(global_index[c]);
     table.exchange_to_ghosts(pressure);
 

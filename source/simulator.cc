@@ -3,9 +3,9 @@
 
 #include <impm/exceptions.h>
 #include <impm/parameter_tools.h>
+#include <impm/phase_timer.h>
 #include <impm/simulator.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,14 +17,6 @@ namespace impm
 {
   namespace
   {
-    double
-    wall_clock()
-    {
-      return std::chrono::duration<double>(
-               std::chrono::steady_clock::now().time_since_epoch())
-        .count();
-    }
-
     std::string
     format_seconds(const double s)
     {

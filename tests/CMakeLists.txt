@@ -5,15 +5,19 @@ set(TEST_TARGET impm-test-runner)
 include_directories(${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 deal_ii_pickup_tests()
 
-# deal.II's macro builds a test program inside its first test. A program that
-# serves two tests (the serial run and an mpirun=N run) is then built by both
-# at once under ctest -j and one of them links a half-written object file.
-# scripts/test builds every program first through this target.
+# The tests of one .cc program (the serial run and its mpirun=N variants)
+# share the program's build and its interrupt guard file: run_test.cmake
+# deletes a guard file it finds, which makes the other test rebuild the
+# program while it is being linked (a CI run failed so). deal.II orders
+# only the MPI variants among themselves; this lock orders all of them.
 file(GLOB _impm_test_programs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-add_custom_target(impm-test-programs)
 foreach(_program ${_impm_test_programs})
   get_filename_component(_name ${_program} NAME_WE)
-  if(TARGET tests.${_name}.release)
-    add_dependencies(impm-test-programs tests.${_name}.release)
-  endif()
+  file(GLOB _outputs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${_name}.*output)
+  foreach(_output ${_outputs})
+    string(REGEX REPLACE "output$" "release" _test "tests/${_output}")
+    if(TEST ${_test})
+      set_tests_properties(${_test} PROPERTIES RESOURCE_LOCK impm_program_${_name})
+    endif()
+  endforeach()
 endforeach()

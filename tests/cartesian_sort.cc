@@ -10,12 +10,18 @@
 // every point (by id) into the same cell, with the same reference location
 // (to 1e-12) and the same properties (exactly); and the points that crossed
 // to another rank (mpirun=2) are counted, so that path is exercised.
+// Then MaterialPoints::compact: every point keeps its cell, reference
+// location and properties bit for bit, and each rank's points end up
+// stored contiguously in iteration order (checked through the addresses of
+// their properties, which the moves had scattered).
 #include <deal.II/particles/particle_handler.h>
 
 #include <impm/particle_properties.h>
 
+#include <algorithm>
 #include <map>
 #include <random>
+#include <tuple>
 
 #include "tests.h"
 
@@ -154,6 +160,77 @@ check()
           << "; same cells, reference locations and properties as deal.II's "
              "sort: "
           << yes_no(all_same) << std::endl;
+
+  // MaterialPoints::compact: the same points afterwards (cell, reference
+  // location and properties exactly, on the same rank), and each rank's
+  // points stored contiguously in the order of iteration, which the moves
+  // above have broken.
+  const auto contiguous = [&]() {
+    bool          yes  = true;
+    const double *last = nullptr;
+    for (const auto &p : points.handler)
+      {
+        const double *here = p.get_properties().data();
+        yes  = yes && (last == nullptr || here == last + Props::n_properties);
+        last = here;
+      }
+    return Utilities::MPI::min(yes ? 1 : 0, MPI_COMM_WORLD) == 1;
+  };
+  // The last sort compacted already (most points moved): scatter the
+  // memory again by removing a third of the points and inserting them
+  // into their cells again (into the freed slots, in reverse).
+  {
+    std::vector<typename Particles::ParticleHandler<dim>::particle_iterator>
+      out;
+    std::vector<std::tuple<Point<dim>,
+                           Point<dim>,
+                           types::particle_index,
+                           typename Triangulation<dim>::active_cell_iterator,
+                           std::vector<double>>>
+      copies;
+    for (auto p = points.handler.begin(); p != points.handler.end(); ++p)
+      if (p->get_id() % 3 == 0)
+        {
+          out.push_back(p);
+          const auto props = p->get_properties();
+          copies.emplace_back(p->get_location(),
+                              p->get_reference_location(),
+                              p->get_id(),
+                              p->get_surrounding_cell(),
+                              std::vector<double>(props.begin(), props.end()));
+        }
+    points.handler.remove_particles(out);
+    for (const auto &[x, xi, id, cell, props] : copies)
+      points.handler.insert_particle(x, xi, id, cell, props);
+    points.handler.update_cached_numbers();
+  }
+  const bool before_compaction = contiguous();
+  const auto before            = gather(points.handler);
+  points.compact(sim->cells);
+  const auto after = gather(points.handler);
+  bool       same  = after.size() == before.size();
+  for (const auto &[id, a] : after)
+    {
+      const auto b = before.find(id);
+      same         = same && b != before.end() && a.cell == b->second.cell &&
+             a.reference == b->second.reference &&
+             a.properties == b->second.properties && a.rank == b->second.rank;
+    }
+  // The handler's list of cells in the triangulation's order, which
+  // MaterialPoints::occupied_cells relies on to skip its sort.
+  bool         in_order = true;
+  unsigned int last     = 0;
+  for (const auto &p : points.handler)
+    {
+      const unsigned int c = p.get_surrounding_cell()->active_cell_index();
+      in_order             = in_order && c >= last;
+      last                 = c;
+    }
+  deallog << "dim " << dim << ": compaction keeps every point: " << yes_no(same)
+          << "; stored contiguously before: " << yes_no(before_compaction)
+          << ", after: " << yes_no(contiguous()) << "; cells in order: "
+          << yes_no(Utilities::MPI::min(in_order ? 1 : 0, MPI_COMM_WORLD) == 1)
+          << std::endl;
 }
 
 int

@@ -51,6 +51,7 @@ namespace
     for (unsigned int c = 0; c < table.n_cells(); ++c) // the whole grid
       if (table.relevant[c])
         level_set.region.push_back(c);
+    level_set.owned_region = table.owned_cells;
     for (unsigned int c = 0; c < table.n_cells(); ++c)
       {
         level_set.phi[c] = (table.centres[c] - centre).norm() - R;

@@ -64,6 +64,7 @@ namespace
     for (unsigned int c = 0; c < table.n_cells(); ++c) // the whole grid
       if (table.relevant[c])
         level_set.region.push_back(c);
+    level_set.owned_region = table.owned_cells;
     std::vector<double> rhs(table.n_cells());
     for (unsigned int c = 0; c < table.n_cells(); ++c)
       {

@@ -88,6 +88,12 @@ namespace impm
     bool
     box_contains(const Point<dim> &p) const;
 
+    /// The DoFHandler's iterator of a cell of the triangulation (of a
+    /// CellTable entry), for its nodal entries.
+    typename DoFHandler<dim>::active_cell_iterator
+    dof_cell(
+      const typename Triangulation<dim>::active_cell_iterator &cell) const;
+
     /// The face (boundary id) through which a point outside the box left.
     unsigned int
     exit_face(const Point<dim> &p) const;

@@ -271,10 +271,6 @@ namespace impm
     void
     check_volumes(const InvertedVolumes &inverted, const double dt) const;
 
-    /// The DoFHandler iterator of cell @p c of the CellTable.
-    typename DoFHandler<dim>::active_cell_iterator
-    dof_cell(const unsigned int j) const;
-
     /// 1 / extent per direction of cell @p c (a Cartesian box).
     std::array<double, dim>
     inverse_extents(const unsigned int c) const

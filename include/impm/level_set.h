@@ -75,6 +75,9 @@ namespace impm
     void
     update_region(const CellTable<dim> &table, MaterialPoints<dim> &points);
     std::vector<unsigned int> region;
+    /// The locally owned cells of the region (increasing): the cells this
+    /// rank assembles, sums and writes.
+    std::vector<unsigned int> owned_region;
 
     /// phi at the cell centres (owned and ghost cells).
     std::vector<double>   phi;

@@ -80,6 +80,16 @@ namespace impm
              std::vector<particle_iterator> &leaving);
 
     /**
+     * Stores the points of every cell contiguously again, in the cells'
+     * order (collective; relocate() calls it once a quarter of the
+     * points moved). The data of a moved point go to whichever slot of
+     * deal.II's property pool is free, and the particle loops slow down as
+     * a cell's points scatter over memory.
+     */
+    void
+    compact(const CellTable<dim> &table);
+
+    /**
      * Sets the reference location of @p point from its location if it is
      * still inside the Cartesian cell with @p lower corner and @p extent
      * (within 1e-10 of the cell in reference coordinates), and returns

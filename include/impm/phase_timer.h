@@ -2,6 +2,7 @@
 
 #include <deal.II/base/timer.h>
 
+#include <chrono>
 #include <optional>
 
 namespace impm
@@ -23,4 +24,13 @@ namespace impm
   private:
     std::optional<dealii::TimerOutput::Scope> scope;
   };
+
+  /// Seconds on a monotonic clock: the run's wall times outside the phases.
+  inline double
+  wall_clock()
+  {
+    return std::chrono::duration<double>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+  }
 } // namespace impm
