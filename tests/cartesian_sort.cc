@@ -208,7 +208,16 @@ check()
   const auto before            = gather(points.handler);
   points.compact(sim->cells);
   const auto after = gather(points.handler);
-  bool       same  = after.size() == before.size();
+  // (and the handler's cached counts)
+  bool same = after.size() == before.size() &&
+              points.handler.n_global_particles() == after.size() &&
+              Utilities::MPI::min(points.handler.n_locally_owned_particles() ==
+                                      static_cast<unsigned int>(
+                                        std::distance(points.handler.begin(),
+                                                      points.handler.end()))
+                                    ? 1
+                                    : 0,
+                                  MPI_COMM_WORLD) == 1;
   for (const auto &[id, a] : after)
     {
       const auto b = before.find(id);
