@@ -330,6 +330,7 @@ namespace impm
           }
       }
     handler.clear_particles();
+    handler.get_property_pool().reserve(ids.size());
     std::size_t i = 0;
     for (std::size_t j = 0; j < cells.size(); ++j)
       for (unsigned int k = 0; k < count[j]; ++k, ++i)
