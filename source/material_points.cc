@@ -304,29 +304,27 @@ namespace impm
     // pool) visits every cell of the grid, and a scene in empty space paid
     // for that.
     const std::vector<unsigned int>    cells = occupied_cells();
+    const std::size_t                  n = handler.n_locally_owned_particles();
     std::vector<unsigned int>          count;
     std::vector<types::particle_index> ids;
-    std::vector<double>                data; // x, xi, properties per point
-    const unsigned int                 n_data = 2 * dim + Props::n_properties;
-    ids.reserve(handler.n_locally_owned_particles());
-    data.reserve(n_data * handler.n_locally_owned_particles());
+    std::vector<Point<dim>>            locations, references;
+    std::vector<double>                properties;
     count.reserve(cells.size());
+    ids.reserve(n);
+    locations.reserve(n);
+    references.reserve(n);
+    properties.reserve(n * Props::n_properties);
     for (const unsigned int c : cells)
       {
-        const auto range = handler.particles_in_cell(table.cells[c]);
         count.push_back(0);
-        for (const auto &p : range)
+        for (const auto &p : handler.particles_in_cell(table.cells[c]))
           {
             ++count.back();
             ids.push_back(p.get_id());
-            const Point<dim> &x  = p.get_location();
-            const Point<dim> &xi = p.get_reference_location();
-            for (unsigned int d = 0; d < dim; ++d)
-              data.push_back(x[d]);
-            for (unsigned int d = 0; d < dim; ++d)
-              data.push_back(xi[d]);
+            locations.push_back(p.get_location());
+            references.push_back(p.get_reference_location());
             const auto props = p.get_properties();
-            data.insert(data.end(), props.begin(), props.end());
+            properties.insert(properties.end(), props.begin(), props.end());
           }
       }
     handler.clear_particles();
@@ -334,21 +332,13 @@ namespace impm
     std::size_t i = 0;
     for (std::size_t j = 0; j < cells.size(); ++j)
       for (unsigned int k = 0; k < count[j]; ++k, ++i)
-        {
-          const double *point = data.data() + i * n_data;
-          Point<dim>    x, xi;
-          for (unsigned int d = 0; d < dim; ++d)
-            {
-              x[d]  = point[d];
-              xi[d] = point[dim + d];
-            }
-          handler.insert_particle(x,
-                                  xi,
-                                  ids[i],
-                                  table.cells[cells[j]],
-                                  ArrayView<const double>(point + 2 * dim,
-                                                          Props::n_properties));
-        }
+        handler.insert_particle(
+          locations[i],
+          references[i],
+          ids[i],
+          table.cells[cells[j]],
+          ArrayView<const double>(properties.data() + i * Props::n_properties,
+                                  Props::n_properties));
     handler.update_cached_numbers();
   }
 
