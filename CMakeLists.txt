@@ -28,10 +28,11 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
-configure_file(${CMAKE_SOURCE_DIR}/include/impm/version.h.in
-               ${CMAKE_BINARY_DIR}/include/impm/version.h @ONLY)
+configure_file(${CMAKE_SOURCE_DIR}/include/impm/core/version.h.in
+               ${CMAKE_BINARY_DIR}/include/impm/core/version.h @ONLY)
 
-file(GLOB IMPM_LIBRARY_SOURCES ${CMAKE_SOURCE_DIR}/source/*.cc)
+# One folder per module (doc/architecture.md).
+file(GLOB_RECURSE IMPM_LIBRARY_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/source/*.cc)
 list(REMOVE_ITEM IMPM_LIBRARY_SOURCES ${CMAKE_SOURCE_DIR}/source/main.cc)
 
 add_library(impm_library SHARED ${IMPM_LIBRARY_SOURCES})
@@ -39,8 +40,8 @@ target_include_directories(impm_library PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMA
 deal_ii_setup_target(impm_library)
 # The particle kernels: vectorized for this machine's instruction set (AVX2 and
 # FMA; not AVX-512, which valgrind cannot run and Zen 4 splits in halves).
-set_source_files_properties(${CMAKE_SOURCE_DIR}/source/explicit_mpm.cc
-  ${CMAKE_SOURCE_DIR}/source/material_points.cc
+set_source_files_properties(${CMAKE_SOURCE_DIR}/source/methods/explicit/explicit_mpm.cc
+  ${CMAKE_SOURCE_DIR}/source/particles/material_points.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-march=native;-mno-avx512f")
 
 add_executable(impm ${CMAKE_SOURCE_DIR}/source/main.cc)

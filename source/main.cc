@@ -1,6 +1,6 @@
 #include <deal.II/base/mpi.h>
 
-#include <impm/application.h>
+#include <impm/core/application.h>
 
 #include <iostream>
 

@@ -13,7 +13,7 @@
 //     sum m v^2 / 2 >= (sum m v)^2 / (2 sum m));
 //   - after each adaptation every cell of the block's interior holds the
 //     target 2^dim points, and the ids are unique.
-#include <impm/particle_properties.h>
+#include <impm/particles/particle_properties.h>
 
 #include <random>
 #include <set>

@@ -46,9 +46,9 @@
 #include <deal.II/distributed/tria.h>
 #include <deal.II/grid/grid_generator.h>
 
-#include <impm/advected_level_set.h>
-#include <impm/cell_table.h>
-#include <impm/exceptions.h>
+#include <impm/free_surface/advected_level_set.h>
+#include <impm/grid/cell_table.h>
+#include <impm/core/exceptions.h>
 
 #include <cmath>
 #include <functional>

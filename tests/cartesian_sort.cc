@@ -16,7 +16,7 @@
 // their properties, which the moves had scattered).
 #include <deal.II/particles/particle_handler.h>
 
-#include <impm/particle_properties.h>
+#include <impm/particles/particle_properties.h>
 
 #include <algorithm>
 #include <map>

@@ -15,7 +15,7 @@
 // uninterrupted runs, 1.1e-15 and 0 for the restarts. (A resumed dam break
 // whose pressure started CG from 0 instead of the checkpointed field
 // differs by 3e-12.)
-#include <impm/exceptions.h>
+#include <impm/core/exceptions.h>
 
 #include <filesystem>
 

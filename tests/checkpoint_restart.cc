@@ -29,7 +29,7 @@
 // 5. Resuming that explicit 2D checkpoint with Method = iMPM or as a 3D run
 //    is an InputError naming both.
 // The mpirun=2 variant runs all of it on two ranks.
-#include <impm/exceptions.h>
+#include <impm/core/exceptions.h>
 
 #include <filesystem>
 #include <fstream>

@@ -18,7 +18,7 @@
 //   paper (two digits, so to 0.01).
 #include <deal.II/lac/lapack_full_matrix.h>
 
-#include <impm/critical_time_step_formulas.h>
+#include <impm/critical_time_step/critical_time_step_formulas.h>
 
 #include <cmath>
 #include <fstream>

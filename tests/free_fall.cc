@@ -5,7 +5,7 @@
 //   centre of mass        y(t) = y0 - g t^2/2 - g t dt/2,
 // the last term being the exact O(dt) offset of the leapfrog/symplectic
 // position update with a constant step (y_n = y0 - g dt^2 n(n+1)/2).
-#include <impm/particle_properties.h>
+#include <impm/particles/particle_properties.h>
 
 #include "tests.h"
 

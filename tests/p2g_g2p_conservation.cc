@@ -10,7 +10,7 @@
 //   after one step with free boundaries:
 //   sum_p m_p v_p(new) - sum_p m_p v_p(old) = dt M g
 // Particles carry random velocities and stresses; all to round-off.
-#include <impm/particle_properties.h>
+#include <impm/particles/particle_properties.h>
 
 #include <limits>
 #include <random>

@@ -19,9 +19,9 @@
 #include <deal.II/distributed/tria.h>
 #include <deal.II/grid/grid_generator.h>
 
-#include <impm/cell_table.h>
-#include <impm/level_set.h>
-#include <impm/pressure_poisson_problem.h>
+#include <impm/grid/cell_table.h>
+#include <impm/free_surface/level_set.h>
+#include <impm/methods/impm/pressure_poisson_problem.h>
 
 #include <cmath>
 

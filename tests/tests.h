@@ -7,7 +7,7 @@
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 
-#include <impm/simulator.h>
+#include <impm/core/simulator.h>
 
 #include <fstream>
 #include <memory>

@@ -17,7 +17,7 @@
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/utilities.h>
 
-#include <impm/application.h>
+#include <impm/core/application.h>
 
 #include <algorithm>
 #include <cmath>

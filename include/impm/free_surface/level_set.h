@@ -1,0 +1,97 @@
+#pragma once
+
+#include <impm/grid/cell_table.h>
+#include <impm/particles/material_points.h>
+
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /// What a cell of the cell-centred field is (seed 1 section 4.1, 4.3).
+  enum class CellType : unsigned char
+  {
+    air   = 0,
+    fluid = 1
+  };
+
+  /**
+   * The free surface from the particles (seed 1 section 4.1): a signed
+   * distance phi at the cell centres, negative in the fluid.
+   *
+   * Eq. 33-34 take phi_C = min_p (|x_C - x_p| - r) with a sphere radius r
+   * large enough to cover a cell, which leaves the surface r minus half a
+   * particle spacing outside the fluid. impm builds the same covering
+   * surface, then takes it back to where the fluid is (a morphological
+   * closing, exact for a flat surface at any position):
+   *
+   * 1. the distance d_C from each cell centre to the union of the particle
+   *    domains (boxes of half-length l_p = V_p^{1/dim} / 2, GIMP's eq. 10),
+   *    over the particles of the cell and of its vertex neighbours;
+   * 2. the covering set {d < r} with r = half the finest cell edge (eq. 33-34
+   * with the particle domain in place of its centre): psi = d - r outside it;
+   *    inside, psi by the fast sweeping method's upwind (Godunov) update of
+   *    |grad psi| = 1, swept from the outside inwards over a band of cells
+   *    (gaps narrower than 2 r are closed);
+   * 3. phi = psi + r.
+   *
+   * Cells with phi < 0 are fluid, the others air; cells outside the box are
+   * solid or air by the boundary type (PressurePoissonProblem).
+   */
+  template <int dim>
+  class LevelSet
+  {
+  public:
+    /// Computes phi and the cell types on the cells of @p table (which
+    /// must be up to date); collective.
+    void
+    compute(const CellTable<dim> &table, MaterialPoints<dim> &points);
+
+    /// True for a fluid cell none of whose face neighbours is air: the
+    /// cells "below the first" that the surface terms do not touch.
+    bool
+    interior_fluid(const CellTable<dim> &table, const unsigned int c) const
+    {
+      if (type[c] != CellType::fluid)
+        return false;
+      for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+        if (f->neighbor >= 0 && type[f->neighbor] != CellType::fluid)
+          return false;
+      return true;
+    }
+
+    /**
+     * The cells within three layers of vertex neighbours of the cells with
+     * points (locally owned and ghost ones, increasing), and the distance d
+     * in the first layer (step 1 of compute(); collective): every cell whose
+     * phi compute() sets from the points, and the neighbours the surface
+     * terms read. Fluid cells lie in the first layer, the air cells next to
+     * them in the second, the stencils of the curvature and of the
+     * velocity extrapolation in the third. Outside, phi = 2 times the
+     * finest cell edge and the type is air, and the per-step loops of iMPM
+     * visit these cells only (issue 6: empty space costs nothing).
+     */
+    void
+    update_region(const CellTable<dim> &table, MaterialPoints<dim> &points);
+    std::vector<unsigned int> region;
+    /// The locally owned cells of the region (increasing): the cells this
+    /// rank assembles, sums and writes.
+    std::vector<unsigned int> owned_region;
+
+    /// phi at the cell centres (owned and ghost cells).
+    std::vector<double>   phi;
+    std::vector<CellType> type;
+
+    /// Number of band sweeps inside the covering set.
+    static constexpr unsigned int n_sweeps = 4;
+
+  private:
+    /// The distance d and the depth u of compute() (scratch).
+    std::vector<double> d, u;
+    /// Half the finest cell edge over all ranks, for the table generation
+    /// r_generation.
+    double       r_min        = 0;
+    unsigned int r_generation = ~0u;
+  };
+} // namespace impm

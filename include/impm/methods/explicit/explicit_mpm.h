@@ -1,0 +1,334 @@
+#pragma once
+
+#include <deal.II/base/tensor.h>
+#include <deal.II/base/timer.h>
+
+#include <deal.II/lac/la_parallel_vector.h>
+
+#include <impm/grid/background_grid.h>
+#include <impm/critical_time_step/critical_time_step.h>
+#include <impm/particles/gimp.h>
+#include <impm/materials/linear_elastic.h>
+#include <impm/particles/material_points.h>
+#include <impm/materials/newtonian_fluid.h>
+
+#include <cmath>
+#include <functional>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /// When the particle stress is updated within a step (seed 2 section 2, Fig.
+  /// 2).
+  enum class StressUpdateScheme
+  {
+    USF,  ///< update stress first: from the grid velocity of the P2G momentum
+    USL,  ///< update stress last: from the updated grid velocity
+    MUSL, ///< modified USL: from the grid velocity of the remapped updated
+          ///< particle momentum (eq. 47-48)
+    moving_mesh ///< fully Lagrangian (section 2.2): the grid moves with the
+                ///< points, which keep their cells; USL stress update
+  };
+
+  StressUpdateScheme
+  parse_stress_update_scheme(const std::string &name);
+
+  /**
+   * The explicit MPM step of seed 2 section 2 (and seed 1 section 2); in the
+   * update-stress-last scheme (USL):
+   *
+   * 1. P2G: lumped nodal mass m_I (eq. 6), momentum, internal force (eq. 7)
+   *    and external (gravity) force (eq. 8), condensed onto the master nodes
+   *    of hanging nodes;
+   * 2. grid update: v^{n+1/2} = v^{n-1/2} + dt f / m (eq. 10) at nodes with
+   *    mass; nodes with zero mass are skipped; velocity conditions and hanging
+   *    node values from the constraints;
+   * 3. G2P: particle velocity by the FLIP increment, position by the new grid
+   *    velocity (eq. 9), and USL: strain rate from the new grid velocity,
+   *    stress by the rate form (eq. 27-28), volume by the volumetric strain.
+   *
+   * USF updates the stress before step 2 from the P2G velocity p/m; MUSL
+   * after step 3 from the velocity of the remapped particle momentum.
+   *
+   * The nodal fields live in the FE_Q(1)^dim DoFHandler of the grid; the
+   * mass is stored once per component so that all fields share one layout.
+   */
+  template <int dim>
+  class ExplicitMPM
+  {
+  public:
+    using Vector = LinearAlgebra::distributed::Vector<double>;
+
+    ExplicitMPM(const BackgroundGrid<dim> &grid,
+                CellTable<dim>            &cells,
+                MaterialPoints<dim>       &points,
+                const LinearElastic<dim>  &material,
+                const Tensor<1, dim>      &gravity);
+
+    /// Sizes the nodal vectors after the grid's dofs were (re)distributed.
+    void
+    reinit_nodal_fields();
+
+    /**
+     * Before a step's first P2G: the cells that hold points (the particle
+     * loops visit these only) and the nodal entries the step may touch: the
+     * vertices of the locally owned cells among @p node_cells (the cells
+     * with points when empty), with the masters of their hanging nodes;
+     * with GIMP, whose weights reach beyond a point's cell, every entry.
+     * The entries of the last region that are not in this one are zeroed
+     * in every vector of nodal_fields, so that these vectors are zero
+     * outside the region and the grid loops visit the region only: empty
+     * space around a scene costs nothing per step (issue 6).
+     */
+    void
+    update_active_region(const std::vector<unsigned int> &node_cells = {});
+
+    /// After the points moved (the sort): the cells with points anew, and
+    /// their nodal entries added to the region, for a P2G of the present
+    /// state (the output's). Nothing is zeroed; the next
+    /// update_active_region() zeroes all of it.
+    void
+    extend_active_region();
+
+    /// The owned cells with points (CellTable indices, increasing), from
+    /// the last update_active_region().
+    const std::vector<unsigned int> &
+    occupied_cells() const
+    {
+      return occupied;
+    }
+
+    /// The region's nodal entries as indices into the vectors' local
+    /// storage: the locally owned ones first, n_active_owned of them, then
+    /// ghost ones.
+    const std::vector<unsigned int> &
+    active_dofs() const
+    {
+      return active;
+    }
+    unsigned int n_active_owned = 0;
+
+    /// The vectors (with the layout of mass) kept zero outside the region;
+    /// the nodal vectors of this class, and those a caller adds.
+    std::vector<Vector *> nodal_fields;
+
+    /// Mass, momentum and (with @p forces) internal and external force,
+    /// over the cells of the last update_active_region() or
+    /// extend_active_region(); with @p collect_time_step_sums also the sums
+    /// of time_step_sums.
+    void
+    particle_to_grid(const bool forces                 = true,
+                     const bool collect_time_step_sums = false);
+
+    /// Throws RunFailure when a nodal velocity is not finite.
+    void
+    update_grid(const double dt, const double time);
+
+    /// FLIP velocity increment and position update in the new grid
+    /// velocity; with @p with_stress (USL) also the stress update from it,
+    /// in the same pass. With @p locate (the step's last pass) the points
+    /// also get their new reference locations, and those that left their
+    /// cells are collected in `leaving`.
+    void
+    grid_to_particles(const double dt,
+                      const bool   with_stress = false,
+                      const bool   locate      = false);
+
+    /// The points that left their cells in the step's last particle pass,
+    /// which sets the reference locations of the others (the sort).
+    std::vector<typename MaterialPoints<dim>::particle_iterator> leaving;
+
+    /// Strain, stress and volume of the particles from @p grid_velocity
+    /// (seed 2 eq. 27-28), with the shape functions of the step's start.
+    void
+    update_stress(const Vector &grid_velocity,
+                  const double  dt,
+                  const bool    locate = false);
+
+    /// velocity_stress = (P2G momentum) / m with the velocity conditions:
+    /// the grid velocity of USF (before the update) and MUSL (after it).
+    void
+    grid_velocity_from_momentum();
+
+    /**
+     * One full step of the scheme from t^n, ending with the sort into
+     * cells; dt = @p choose_time_step(), called after the first P2G pass,
+     * is returned. Leapfrog with the half-step bookkeeping of seed 2
+     * eq. 9-10: positions advance by dt = Delta t^{n+1/2}, velocities by
+     * Delta t^n = (Delta t^{n-1/2} + Delta t^{n+1/2}) / 2, so a time step
+     * that changes from step to step keeps second order and stability; the
+     * first step uses dt for both.
+     */
+    double
+    step(const StressUpdateScheme       scheme,
+         const std::function<double()> &choose_time_step,
+         const double                   time);
+
+    /// When set, the step's first P2G pass collects this formula's per-cell
+    /// sums, and @p choose_time_step of step() is called right after it.
+    const CriticalTimeStep<dim> *time_step_sums = nullptr;
+
+    /// What of the particle stress enters the internal force (eq. 7 of
+    /// seed 2, eq. 14 and 27 of seed 1): all of it, its deviator only
+    /// (iMPM, where the pressure comes from the Poisson problem), or
+    /// nothing (an inviscid iMPM fluid: no stress pass at all).
+    enum class InternalForce
+    {
+      full,
+      deviatoric,
+      none
+    };
+    InternalForce internal_force = InternalForce::full;
+
+    /// iMPM with InternalForce::deviatoric: the viscosity mu. P2G then also
+    /// collects the diagonal C_ii = sum_p 2 mu V_p |grad N_ip|^2 of the
+    /// viscous damping matrix, and the grid update floors a node's mass at
+    /// 4 dt C_ii: a node that holds little mass (a point near the far side
+    /// of a cell) would otherwise take an explicit viscous acceleration
+    /// beyond its own stability limit (dt times the row sum of |C|, up to
+    /// about 8 C_ii, over m must stay below 2), which the viscous time step
+    /// rho h^2 / (2 dim mu) assumes away (seed 2's small-mass problem, for
+    /// viscosity).
+    double viscosity = 0;
+
+    /// The run's per-phase timer (P2G, grid update, stress update, G2P,
+    /// sort); none when null.
+    TimerOutput *timer = nullptr;
+
+    /// WCMPM: when set, update_stress gives sigma = -p(rho) I + 2 mu dev(D)
+    /// from this fluid's equation of state instead of the elastic rate
+    /// form.
+    const NewtonianFluid<dim> *fluid = nullptr;
+
+    /// Interpolation = GIMP: when set, every transfer uses the uGIMP
+    /// weights (seed 1 eq. 8, 10) instead of the cell's Q1 functions.
+    const GIMPInterpolation<dim> *gimp = nullptr;
+
+    /// uGIMP's constant half-length of a point of mass @p m: half the edge
+    /// of its initial domain, (m / rho_0)^(1/dim) / 2.
+    double
+    gimp_half_length(const double m) const
+    {
+      return 0.5 * std::pow(m / material.density, 1. / dim);
+    }
+
+    /// The GIMP weights of @p particle in cell @p c (of the CellTable
+    /// numbering, the active cell index); valid until the next call.
+    const typename GIMPInterpolation<dim>::Weights &
+    evaluate_gimp(const unsigned int                      c,
+                  const Particles::ParticleAccessor<dim> &particle) const
+    {
+      gimp->evaluate(
+        c,
+        particle.get_location(),
+        gimp_half_length(
+          particle.get_properties()[ParticleProperties<dim>::mass]),
+        gimp_weights);
+      return gimp_weights;
+    }
+
+    /// Delta t^{n-1/2}: the previous step's dt (0 before the first step).
+    double previous_dt = 0;
+
+    /// Moving mesh: the nodal displacement u_I of the grid, and whether
+    /// the grid has started moving (then every gradient is taken in the
+    /// moved cells).
+    Vector displacement;
+    Vector mesh_velocity;
+    bool   moving_mesh_started = false;
+
+    Vector mass;
+    Vector momentum;
+    Vector force;
+    Vector viscous_diagonal;
+    Vector velocity_old;
+    Vector velocity_new;
+    /// USF/MUSL: the grid velocity the stress is updated from.
+    Vector velocity_stress;
+
+  private:
+    static constexpr unsigned int n_vertices =
+      GeometryInfo<dim>::vertices_per_cell;
+
+    /// The points whose volume became non-positive or non-finite.
+    struct InvertedVolumes
+    {
+      unsigned int          n     = 0;
+      types::particle_index first = 0;
+    };
+
+    /// Strain, stress and volume of one point from the velocity gradient.
+    void
+    update_particle_stress(double                     *props,
+                           const Tensor<2, dim>       &velocity_gradient,
+                           const double                dt,
+                           const types::particle_index id,
+                           InvertedVolumes            &inverted) const;
+
+    /// A RunFailure naming the first inverted point, if there is one on
+    /// any rank. Collective.
+    void
+    check_volumes(const InvertedVolumes &inverted, const double dt) const;
+
+    /// 1 / extent per direction of cell @p c (a Cartesian box).
+    std::array<double, dim>
+    inverse_extents(const unsigned int c) const
+    {
+      std::array<double, dim> inverse;
+      for (unsigned int d = 0; d < dim; ++d)
+        inverse[d] = 1. / cells.extents[c][d];
+      return inverse;
+    }
+
+    /// A cell's nodal values of a ghosted nodal vector, values[a][v] for
+    /// component a at vertex v.
+    std::array<std::array<double, n_vertices>, dim>
+    cell_values(const Vector                                     &field,
+                const std::array<unsigned int, n_vertices * dim> &dofs) const
+    {
+      std::array<std::array<double, n_vertices>, dim> values;
+      for (unsigned int v = 0; v < n_vertices; ++v)
+        for (unsigned int a = 0; a < dim; ++a)
+          values[a][v] = field.local_element(dofs[v * dim + a]);
+      return values;
+    }
+
+    /// Per locally owned cell (CellTable index; empty for the others): its
+    /// nodal entries as indices into the vectors' local storage,
+    /// vertex-major, and whether any of them is a hanging node.
+    std::vector<std::array<unsigned int, n_vertices * dim>> cell_dofs;
+    std::vector<unsigned char>                              cell_constrained;
+
+    /// Adds the nodal entries of the owned cells among @p node_cells to
+    /// the region.
+    void
+    add_active_dofs(const std::vector<unsigned int> &node_cells);
+
+    /// The active region (update_active_region()); dof_marks[i] ==
+    /// mark_value marks entry i as in it.
+    std::vector<unsigned int> occupied;
+    std::vector<unsigned int> active;
+    std::vector<unsigned int> dof_marks;
+    unsigned int              mark_value = 0;
+
+    /// Whether the last P2G collected viscous_diagonal.
+    bool                                             viscous_floor = false;
+    mutable typename GIMPInterpolation<dim>::Weights gimp_weights;
+
+    /// The moving-mesh step (seed 2 section 2.2): a Lagrangian FEM with the
+    /// material points as quadrature points. The nodal velocity and
+    /// displacement persist; the points' reference locations never change.
+    void
+    step_moving_mesh(const std::function<void()> &choose,
+                     const double                &dt,
+                     const double                &dt_velocity,
+                     const double                 time);
+
+    const BackgroundGrid<dim> &grid;
+    CellTable<dim>            &cells;
+    MaterialPoints<dim>       &points;
+    const LinearElastic<dim>  &material;
+    const Tensor<1, dim>       gravity;
+  };
+} // namespace impm

@@ -1,0 +1,218 @@
+#pragma once
+
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/tensor.h>
+
+#include <impm/free_surface/advected_level_set.h>
+#include <impm/grid/cell_table.h>
+#include <impm/free_surface/curvature.h>
+#include <impm/methods/explicit/explicit_mpm.h>
+#include <impm/methods/impm/hourglass_damping.h>
+#include <impm/free_surface/level_set.h>
+#include <impm/materials/newtonian_fluid.h>
+#include <impm/methods/impm/pressure_poisson_problem.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  template <int dim>
+  class Checkpoint;
+
+  /// Which limit set the iMPM time step.
+  enum class TimeStepLimit
+  {
+    advection, ///< a point moves CFL cells at most
+    viscosity, ///< the explicit viscous limit
+    capillary, ///< the capillary limit of surface tension
+    maximum,   ///< Time stepping/Maximum time step
+    fixed      ///< Time stepping/Fixed time step
+  };
+
+  std::string
+  time_step_limit_name(TimeStepLimit limit);
+
+  /**
+   * One step of the incompressible MPM, in the order of seed 1 section 6:
+   *
+   * 1. P2G of mass and momentum (ExplicitMPM::particle_to_grid);
+   * 2. v* = v + dt / m (f_ext + f_int,s) (eq. 26-27) with the velocity
+   *    conditions; the deviatoric internal force only when the viscosity is
+   *    not 0;
+   * 3. the level set and the cell types (LevelSet);
+   * 4. the pressure Poisson problem with the right-hand side
+   *    (rho / dt) div v* at the cell centres from the nodal v* (eq. 28-29)
+   *    and, with surface tension, p_fs = gamma kappa at the surface
+   *    crossings (eq. 42-43, Curvature; the deviatoric part s_nn of eq. 43
+   *    drops out by the velocity extrapolation of step 7, section 4.4);
+   * 5. v = v* - dt / rho grad p at the nodes (eq. 25), grad p from the
+   *    face-centred differences with the fluid weights beta / w and the ghost
+   *    pressures of the free surface (eq. 44-51, with the same p_fs);
+   *    velocity conditions;
+   * 6. hourglass damping (eq. 53);
+   * 7. constant extrapolation of the velocity to the nodes without mass next
+   *    to the material (section 4.4), the PIC/FLIP blend of the particle
+   *    velocity (eq. 54-55) and the positions by RK3-TVD in the grid velocity
+   *    (section 6, step 8); the deviatoric stress s = 2 mu dev(D) from the
+   *    new grid velocity (eq. 24);
+   * 8. the sort into cells.
+   *
+   * The particles store sigma = s - p I (p of their cell) for output; only s
+   * enters the internal force.
+   */
+  template <int dim>
+  class IncompressibleMPM
+  {
+  public:
+    using Vector = LinearAlgebra::distributed::Vector<double>;
+
+    static void
+    declare_parameters(ParameterHandler &prm);
+    void
+    parse_parameters(ParameterHandler &prm);
+
+    /// The cell table and level set belong to the caller, which also uses
+    /// them for output.
+    IncompressibleMPM(const BackgroundGrid<dim> &grid,
+                      MaterialPoints<dim>       &points,
+                      ExplicitMPM<dim>          &mpm,
+                      const NewtonianFluid<dim> &fluid,
+                      const Tensor<1, dim>      &gravity,
+                      CellTable<dim>            &table,
+                      LevelSet<dim>             &level_set);
+
+    /// One step from @p time; dt = choose_time_step() after the P2G.
+    double
+    step(const std::function<double()> &choose_time_step, const double time);
+
+    /**
+     * The largest step with CFL number @p cfl: the smaller of the advective
+     * limit (a point at speed v accelerating with a moves at most cfl
+     * cells: v dt + a dt^2 / 2 = cfl h, per cell with material; a = the
+     * last step's largest point acceleration, at least |g|) and cfl times
+     * the viscous and the capillary limits; capped at @p maximum. @p limit
+     * says which.
+     */
+    double
+    stable_time_step(const double   cfl,
+                     const double   maximum,
+                     TimeStepLimit &limit) const;
+
+    /// The nodal pressure gradient of eq. 44-51 from `pressure_problem`'s
+    /// pressure and the level set into @p gradient (ghosted, one entry per
+    /// velocity dof; 0 where no face contributes).
+    void
+    nodal_pressure_gradient(Vector &gradient);
+
+    /// The divergence of the nodal field @p v at the centres of the fluid
+    /// cells (eq. 29), 0 elsewhere.
+    void
+    divergence_at_centres(const Vector &v, std::vector<double> &divergence);
+
+    /// If the corrected grid velocity at the points would carry them across
+    /// more than a cell in @p dt (the first step of a dam break: the corner
+    /// accelerates at several g, beyond the predicted a), the step is
+    /// shortened so that they cross `shorten_to_cfl` cells and the velocity
+    /// increment scaled with it; returns the step taken.
+    double
+    shorten_step(const double dt);
+    /// The CFL number of the adaptive step; 0 with a fixed step (never
+    /// shortened).
+    double       shorten_to_cfl    = 0;
+    unsigned int n_shortened_steps = 0;
+
+    /// `Free surface = advected level set`: phi is built from the points
+    /// once, then advanced by eq. 35 at the end of every step and
+    /// reinitialised (eq. 36, `reinitialization_iterations` iterations)
+    /// every `reinitialization_interval` steps: each reinitialisation moves
+    /// the surface by O(h^2), so doing it every step drifts by a cell per
+    /// revolution (tests/advected_level_set).
+    bool                          advected_surface            = false;
+    static constexpr unsigned int reinitialization_iterations = 2;
+    static constexpr unsigned int reinitialization_interval   = 5;
+
+    /// Brings the cell table, the dof cache and the level set up to date.
+    void
+    update_free_surface();
+
+    CellTable<dim>             &table;
+    LevelSet<dim>              &level_set;
+    PressurePoissonProblem<dim> pressure_problem;
+    HourglassDamping<dim>       hourglass;
+    /// The mean curvature of the surface; computed only with surface
+    /// tension.
+    Curvature<dim> curvature;
+    double         pic_fraction = 0.03;
+
+    /// The largest point acceleration |sum N (v^{n+1} - v^n)| / dt of the
+    /// last step (0 before the first).
+    double largest_acceleration = 0;
+
+    /// |div v^{n+1}| / |div v*| (L2 over the interior fluid cells, eq. 29
+    /// at the centres) per step: the nodal pressure gradient of eq. 44-51 is
+    /// not the adjoint of the cell-centred divergence, so the corrected
+    /// field is not exactly divergence free; largest and mean.
+    double       divergence_ratio_max = 0, divergence_ratio_sum = 0;
+    double       last_divergence_ratio = 0;
+    unsigned int n_divergence_ratios   = 0;
+
+    /// Wall seconds per part of the step (this rank).
+    double level_set_time = 0, pressure_time = 0, transfer_time = 0;
+
+  private:
+    // Reads and restores the step counters of the advected surface.
+    friend class Checkpoint<dim>;
+
+    /// The advected surface: eq. 35 with the new grid velocity over @p dt,
+    /// reinitialisation, cell types.
+    void
+                                advect_free_surface(const double dt);
+    AdvectedLevelSet<dim>       advected;
+    LevelSet<dim>               particle_surface;
+    bool                        surface_initialized = false;
+    unsigned int                n_advections        = 0;
+    std::vector<Tensor<1, dim>> centre_velocity;
+
+    /// Constant extrapolation of velocity_new from the fluid nodes into the
+    /// air nodes next to them (if @p into_air), then into the nodes without
+    /// mass next to nodes with mass (one layer each).
+    void
+    extrapolate_velocity(const bool into_air);
+    /// PIC/FLIP, RK3-TVD and the stress update.
+    void
+    grid_to_particles(const double dt);
+    /// The grid velocity at @p x, found in cell @p c or a vertex neighbour.
+    Tensor<1, dim>
+    velocity_at(const unsigned int c, const Point<dim> &x) const;
+    void
+    update_dof_cache();
+
+    const BackgroundGrid<dim> &grid;
+    MaterialPoints<dim>       &points;
+    ExplicitMPM<dim>          &mpm;
+    const NewtonianFluid<dim> &fluid;
+    const Tensor<1, dim>       gravity;
+
+    /// Per cell of the table, its velocity dofs [vertex][component].
+    std::vector<
+      std::array<std::array<types::global_dof_index, dim>, (1u << dim)>>
+                        cell_dofs;
+    unsigned int        dof_cache_generation = 0;
+    std::vector<double> divergence, laplacian;
+    Vector              gradient, weight, fluid_node;
+
+    /// Zeroes @p field (one of mpm.nodal_fields, so zero outside the
+    /// active region already) on the region and on the ghost entries.
+    void
+    zero_in_region(Vector &field) const
+    {
+      for (const unsigned int i : mpm.active_dofs())
+        field.local_element(i) = 0;
+      field.zero_out_ghost_values();
+    }
+  };
+} // namespace impm

@@ -1,0 +1,159 @@
+#pragma once
+
+#include <deal.II/base/timer.h>
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <deal.II/lac/trilinos_precondition.h>
+#include <deal.II/lac/trilinos_sparse_matrix.h>
+#include <deal.II/lac/trilinos_vector.h>
+
+#include <impm/grid/background_grid.h>
+#include <impm/grid/cell_table.h>
+#include <impm/free_surface/level_set.h>
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  template <int dim>
+  class Checkpoint;
+
+  /**
+   * The cell-centred pressure Poisson problem of iMPM (seed 1 eq. 28-32,
+   * 40-41): one unknown per fluid cell,
+   *
+   *   sum_faces T_f (p_C - p_N) = -V_C laplacian_C,   T_f = A_f / d_f,
+   *
+   * the two-point flux form of the 2 dim + 1 point Laplacian (eq. 30-31) that
+   * stays symmetric and conservative across hanging faces (one flux per
+   * subface, d_f the centre-to-centre distance). At a hanging face with
+   * fluid on both sides the flux is that of the whole face between the
+   * coarse cell and the mean of the fine cells, T_C (p_C - mean p_f), which
+   * is consistent (exact for linear p) and keeps the matrix symmetric
+   * positive definite; next to air each subface has its own two-point
+   * flux with the ghost pressure. At a face to an air cell the
+   * ghost pressure p_G = (p_fs + (theta - 1) p_C) / theta (eq. 40) with
+   * theta = phi_C / (phi_C - phi_N) from the level set puts T_f / theta on
+   * the diagonal and T_f p_fs / theta on the right (eq. 41). Solid walls
+   * (no slip, free slip, fixed) have no flux (grad p . n = 0, section 4.3);
+   * behind free and open faces is air, with the surface on the face.
+   *
+   * The matrix is symmetric positive definite whenever every fluid region
+   * touches air; it is solved by CG with Trilinos ML (AMG) or Jacobi. The
+   * sparsity pattern, and with `Reuse preconditioner` the AMG hierarchy, are
+   * kept while the fluid cells stay the same and CG needs no more than
+   * 1.5 x + 5 the iterations of the hierarchy's first solve (the surface
+   * terms change the matrix even then); a reused hierarchy that exceeds
+   * 2 x + 10 is rebuilt at once and the solve repeated.
+   */
+  template <int dim>
+  class PressurePoissonProblem
+  {
+  public:
+    static void
+    declare_parameters(ParameterHandler &prm);
+    void
+    parse_parameters(ParameterHandler &prm);
+
+    /// theta of eq. 40: the fraction of the centre distance from the fluid
+    /// centre to the surface, never below theta_min.
+    static double
+    theta(const double phi_fluid, const double phi_air)
+    {
+      const double t = phi_fluid / (phi_fluid - phi_air);
+      return t > theta_min ? (t < 1 ? t : 1.) : theta_min;
+    }
+    static constexpr double theta_min = 0.01;
+
+    /// True if cells behind box face @p boundary_id are air.
+    bool
+    air_behind(const unsigned int boundary_id) const
+    {
+      return boundary_types[boundary_id] == BoundaryType::free ||
+             boundary_types[boundary_id] == BoundaryType::open;
+    }
+
+    /**
+     * Assembles and solves with the right-hand side laplacian[C] (the
+     * wanted Laplacian of p at each fluid cell centre, (rho/dt) div v* in
+     * eq. 28) and the surface pressure of `surface_pressure`; fills
+     * `pressure` (owned and ghost cells; air cells hold 0). Returns the CG
+     * iterations. Throws RunFailure when CG does not converge.
+     */
+    unsigned int
+    solve(const CellTable<dim>      &table,
+          const LevelSet<dim>       &level_set,
+          const std::vector<double> &laplacian);
+
+    /// p_fs (eq. 41-43) at the crossing theta of the way from fluid cell
+    /// `fluid` to air cell `air` (-1: air behind a box face, theta = 1/2);
+    /// p_fs = p_air = 0 without surface tension.
+    double
+    surface_pressure_at(const unsigned int fluid,
+                        const int          air,
+                        const double       theta) const
+    {
+      return surface_pressure ? surface_pressure(fluid, air, theta) : 0.;
+    }
+    std::function<double(unsigned int, int, double)> surface_pressure;
+
+    /// True if @p face of @p cell is a hanging face with fluid on both
+    /// sides (then the consistent flux of the whole face is used); valid
+    /// after solve() numbered the cells.
+    bool
+    hanging_face_is_fluid(const CellTable<dim>                &table,
+                          const typename CellTable<dim>::Face &face,
+                          const unsigned int                   cell) const;
+
+    std::array<BoundaryType, 2 * dim> boundary_types;
+    std::vector<double>               pressure;
+
+    double       relative_tolerance    = 1e-8;
+    unsigned int maximum_iterations    = 1000;
+    bool         use_amg               = true;
+    bool         reuse_preconditioner  = true;
+
+    /// Totals over all solves (wall seconds on this rank, iterations,
+    /// fluid cells).
+    double             assembly_time     = 0;
+    double             setup_time        = 0;
+    double             cg_time           = 0;
+    unsigned long long total_iterations  = 0;
+    unsigned long long total_fluid_cells = 0;
+    unsigned int       n_solves          = 0;
+    /// The run's per-phase timer (assembly, AMG set-up, CG); none when null.
+    TimerOutput *timer_output = nullptr;
+    unsigned int       n_setups          = 0;
+    unsigned int       last_iterations   = 0;
+
+  private:
+    // Drops the kept AMG hierarchy at a checkpoint, so that a resumed
+    // run, which builds a new one, continues identically.
+    friend class Checkpoint<dim>;
+
+    [[noreturn]] void
+    throw_not_converged(const int          n_cells,
+                        const unsigned int steps,
+                        const double       residual,
+                        const double       tolerance) const;
+
+    /// CG iterations of the first solve with the present hierarchy, and
+    /// whether the next solve must set it up again.
+    unsigned int iterations_after_setup = 0;
+    bool         rebuild_next           = false;
+
+    std::vector<int>                         global_index;
+    std::vector<int>                         previous_global_index;
+    unsigned int                             previous_generation = 0;
+    IndexSet                                 owned_rows;
+    TrilinosWrappers::SparseMatrix           matrix;
+    std::unique_ptr<TrilinosWrappers::PreconditionBase> preconditioner;
+    TrilinosWrappers::MPI::Vector            solution, rhs;
+  };
+} // namespace impm

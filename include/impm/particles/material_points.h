@@ -1,0 +1,174 @@
+#pragma once
+
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/parsed_function.h>
+
+#include <deal.II/particles/particle_handler.h>
+
+#include <impm/grid/background_grid.h>
+#include <impm/grid/cell_table.h>
+#include <impm/particles/particle_properties.h>
+
+#include <string>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  template <int dim>
+  class Checkpoint;
+
+  /**
+   * The material points: a Particles::ParticleHandler with the property
+   * layout of ParticleProperties, the seeding (regular reference positions in
+   * the Region, or a Particle file) and the removal of points that leave the
+   * box.
+   */
+  template <int dim>
+  class MaterialPoints
+  {
+  public:
+    using Props = ParticleProperties<dim>;
+
+    MaterialPoints();
+
+    static void
+    declare_parameters(ParameterHandler &prm);
+
+    /// Reads subsection Material points. Relative file names are relative
+    /// to @p input_directory (the parameter file's folder).
+    void
+    parse_parameters(ParameterHandler &prm, const std::string &input_directory);
+
+    /// Seeds the points on @p grid (whose triangulation must exist) with
+    /// the given density, replacing any seeded before (the adaptive
+    /// refinement of the set-up seeds again on the refined grid). Throws
+    /// InputError when no point is seeded.
+    void
+    seed(const BackgroundGrid<dim> &grid, const double density);
+
+    /// Attaches the (empty) handler to @p grid's triangulation; seed()
+    /// starts with it, a resumed run (Checkpoint) loads the points into it.
+    void
+    initialize(const BackgroundGrid<dim> &grid);
+
+    /**
+     * Sorts the points into cells and ranks after they moved, with the
+     * cells' boxes and vertex neighbours of @p table (updated here if the
+     * grid changed). Points that left through an open face are removed and
+     * counted; one that left through any other face is a RunFailure naming
+     * its id and position.
+     */
+    void
+    sort_into_cells(const BackgroundGrid<dim> &grid,
+                    CellTable<dim>            &table,
+                    const double               time);
+
+    using particle_iterator =
+      typename Particles::ParticleHandler<dim>::particle_iterator;
+
+    /**
+     * The sort of the points in @p leaving, which left their cells of
+     * @p table, when the last particle pass of a step has already set the
+     * reference locations of all others (locate_in_cell()). Collective.
+     */
+    void
+    relocate(const BackgroundGrid<dim>      &grid,
+             const CellTable<dim>           &table,
+             const double                    time,
+             std::vector<particle_iterator> &leaving);
+
+    /**
+     * Stores the points of every cell contiguously again, in the cells'
+     * order (collective; relocate() calls it once a quarter of the
+     * points moved). The data of a moved point go to whichever slot of
+     * deal.II's property pool is free, and the particle loops slow down as
+     * a cell's points scatter over memory.
+     */
+    void
+    compact(const CellTable<dim> &table);
+
+    /**
+     * Sets the reference location of @p point from its location if it is
+     * still inside the Cartesian cell with @p lower corner and @p extent
+     * (within 1e-10 of the cell in reference coordinates), and returns
+     * false if it is not.
+     */
+    static bool
+    locate_in_cell(Particles::ParticleAccessor<dim> &point,
+                   const Point<dim>                 &lower,
+                   const std::array<double, dim>    &extent)
+    {
+      constexpr double  tolerance = 1e-10;
+      const Point<dim> &x         = point.get_location();
+      Point<dim>        xi;
+      bool              inside = true;
+      for (unsigned int d = 0; d < dim; ++d)
+        {
+          xi[d]  = (x[d] - lower[d]) / extent[d];
+          inside = inside && xi[d] >= -tolerance && xi[d] <= 1 + tolerance;
+        }
+      if (inside)
+        point.set_reference_location(xi);
+      return inside;
+    }
+
+    /**
+     * The number of new points the ranks before this one create, when each
+     * rank creates @p n_local: the offset of this rank's block of new,
+     * globally unique ids. Collective.
+     */
+    static unsigned long long
+    points_on_lower_ranks(const unsigned long long n_local,
+                          const MPI_Comm           communicator);
+
+    /**
+     * The active cell indices of the cells that hold points, in increasing
+     * order (the triangulation's order, so that sums over them add up in the
+     * same order as a loop over all cells): the locally owned cells, and
+     * with @p with_ghosts also the ghost cells that hold ghost points. Built
+     * from ParticleHandler's list of non-empty cells, so its cost is that of
+     * the points' cells, not of the grid: every per-step loop starts from
+     * these cells, and empty space costs nothing (issue 6).
+     */
+    std::vector<unsigned int>
+    occupied_cells(const bool with_ghosts = false) const;
+
+    /// Particles removed through open faces so far (all ranks).
+    unsigned long long
+    n_removed() const
+    {
+      return n_removed_total;
+    }
+
+    Particles::ParticleHandler<dim> handler;
+    unsigned int                    particles_per_cell = 2;
+    /// Interpolation = GIMP.
+    bool                           gimp = false;
+    Functions::ParsedFunction<dim> region;
+    Functions::ParsedFunction<dim> initial_velocity;
+    std::string                    particle_file;
+
+  private:
+    // Restores the removed-points counter.
+    friend class Checkpoint<dim>;
+
+    void
+    seed_regular(const BackgroundGrid<dim> &grid, const double density);
+    void
+    seed_from_file(const BackgroundGrid<dim> &grid, const double density);
+    void
+    set_initial_properties(ArrayView<double> properties,
+                           const Point<dim> &position,
+                           const double      mass,
+                           const double      density) const;
+
+    std::string        region_expression;
+    unsigned long long n_removed_total = 0;
+    /// Points moved to another cell (all ranks) since the memory was last
+    /// compacted.
+    unsigned long long moved_since_compaction = 0;
+    bool               handler_initialized    = false;
+  };
+} // namespace impm

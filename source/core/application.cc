@@ -1,0 +1,198 @@
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/parameter_handler.h>
+
+#include <impm/core/application.h>
+#include <impm/core/exceptions.h>
+#include <impm/core/parameter_tools.h>
+#include <impm/core/simulator.h>
+#include <impm/core/version.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace impm
+{
+  namespace
+  {
+    const char *usage = "usage: impm PARAMETER_FILE [--set "
+                        "'Subsection/Name=value']... [--output-directory DIR]\n"
+                        "       impm --print-parameters\n"
+                        "       impm --version\n";
+
+    struct CommandLine
+    {
+      std::string              parameter_file;
+      std::vector<std::string> overrides;
+      std::string              output_directory;
+      bool                     print_parameters = false;
+      bool                     version          = false;
+      bool                     help             = false;
+    };
+
+    CommandLine
+    parse_command_line(const std::vector<std::string> &arguments)
+    {
+      CommandLine line;
+      for (unsigned int i = 0; i < arguments.size(); ++i)
+        {
+          const std::string &a     = arguments[i];
+          auto               value = [&](const std::string &option) {
+            if (a.size() > option.size() &&
+                a.compare(0, option.size() + 1, option + "=") == 0)
+              return a.substr(option.size() + 1);
+            if (i + 1 >= arguments.size())
+              throw InputError(option + " needs a value.\n" + usage);
+            return arguments[++i];
+          };
+          if (a == "--print-parameters")
+            line.print_parameters = true;
+          else if (a == "--version")
+            line.version = true;
+          else if (a == "--help" || a == "-h")
+            line.help = true;
+          else if (a == "--set" || a.rfind("--set=", 0) == 0)
+            line.overrides.push_back(value("--set"));
+          else if (a == "--output-directory" ||
+                   a.rfind("--output-directory=", 0) == 0)
+            line.output_directory = value("--output-directory");
+          else if (!a.empty() && a[0] == '-')
+            throw InputError("unknown option " + a + "\n" + usage);
+          else if (line.parameter_file.empty())
+            line.parameter_file = a;
+          else
+            throw InputError("more than one parameter file: " +
+                             line.parameter_file + " and " + a + "\n" + usage);
+        }
+      return line;
+    }
+
+    template <int dim>
+    void
+    run_dimension(const CommandLine &line,
+                  MPI_Comm           communicator,
+                  std::ostream      &out)
+    {
+      ParameterHandler prm;
+      Simulator<dim>::declare_parameters(prm);
+      try
+        {
+          prm.parse_input(line.parameter_file);
+        }
+      catch (const std::exception &exc)
+        {
+          throw InputError(parameter_error_message(exc));
+        }
+      for (const std::string &assignment : line.overrides)
+        apply_override(prm, assignment);
+      if (!line.output_directory.empty())
+        prm.set("Output directory", line.output_directory);
+
+      const std::string folder =
+        std::filesystem::path(line.parameter_file).parent_path().string();
+      Simulator<dim> simulator(prm,
+                               folder.empty() ? "." : folder,
+                               communicator,
+                               out);
+      simulator.run();
+    }
+  } // namespace
+
+  int
+  run_application(const std::vector<std::string> &arguments,
+                  MPI_Comm                        communicator,
+                  std::ostream                   &out,
+                  std::ostream                   &err)
+  {
+    const bool root =
+      dealii::Utilities::MPI::this_mpi_process(communicator) == 0;
+    try
+      {
+        const CommandLine line = parse_command_line(arguments);
+        if (line.help)
+          {
+            if (root)
+              out << usage;
+            return ExitCode::success;
+          }
+        if (line.version)
+          {
+            if (root)
+              out << "impm " << IMPM_VERSION << " (deal.II "
+                  << IMPM_DEAL_II_VERSION << ")\n";
+            return ExitCode::success;
+          }
+        if (line.print_parameters)
+          {
+            dealii::ParameterHandler prm;
+            Simulator<2>::declare_parameters(prm);
+            if (root)
+              {
+                out
+                  << "# impm " << IMPM_VERSION
+                  << ": every parameter with its default, pattern and "
+                     "documentation.\n"
+                  << "# Shown for Dimension = 2; lists of coordinates have "
+                     "Dimension "
+                     "components, and 3D adds the Front and Back boundaries.\n";
+                prm.print_parameters(out, dealii::ParameterHandler::PRM);
+              }
+            return ExitCode::success;
+          }
+        if (line.parameter_file.empty())
+          throw InputError(std::string("no parameter file given\n") + usage);
+
+        std::ifstream file(line.parameter_file);
+        if (!file)
+          throw InputError("cannot read the parameter file " +
+                           line.parameter_file);
+        std::stringstream buffer;
+        buffer << file.rdbuf();
+        const std::string text = buffer.str();
+
+        std::string dimension = find_top_level_entry(text, "Dimension", "2");
+        for (const std::string &assignment : line.overrides)
+          if (assignment.rfind("Dimension=", 0) == 0 ||
+              assignment.rfind("Dimension =", 0) == 0)
+            dimension = dealii::Utilities::trim(
+              assignment.substr(assignment.find('=') + 1));
+        if (dimension == "1")
+          run_dimension<1>(line, communicator, out);
+        else if (dimension == "2")
+          run_dimension<2>(line, communicator, out);
+        else if (dimension == "3")
+          run_dimension<3>(line, communicator, out);
+        else
+          throw InputError(line.parameter_file + ": Dimension = " + dimension +
+                           " is not allowed: it must be 1, 2 or 3.");
+        return ExitCode::success;
+      }
+    catch (const InputError &e)
+      {
+        if (root)
+          err << "impm: error in the input: " << e.what() << std::endl;
+        return ExitCode::bad_input;
+      }
+    catch (const RunFailure &e)
+      {
+        if (root)
+          err << "impm: the run failed: " << e.what()
+              << "\nimpm: the last state was written to the output directory."
+              << std::endl;
+        return ExitCode::run_failed;
+      }
+    catch (const OutputError &e)
+      {
+        if (root)
+          err << "impm: output could not be written: " << e.what() << std::endl;
+        return ExitCode::output_error;
+      }
+    catch (const std::exception &e)
+      {
+        if (root)
+          err << "impm: the run failed with an internal error: "
+              << parameter_error_message(e) << std::endl;
+        return ExitCode::run_failed;
+      }
+  }
+} // namespace impm

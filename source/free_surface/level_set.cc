@@ -1,0 +1,246 @@
+#include <deal.II/base/mpi.h>
+
+#include <impm/free_surface/level_set.h>
+#include <impm/particles/particle_properties.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace impm
+{
+  namespace
+  {
+    /// Euclidean distance from @p x to the box of half-length @p l at @p c.
+    template <int dim>
+    inline double
+    distance_to_box(const Point<dim> &x, const Point<dim> &c, const double l)
+    {
+      double sum = 0;
+      for (unsigned int d = 0; d < dim; ++d)
+        {
+          const double outside = std::abs(x[d] - c[d]) - l;
+          if (outside > 0)
+            sum += outside * outside;
+        }
+      return std::sqrt(sum);
+    }
+
+    /// The Godunov upwind solution u of sum_k ((u - a_k)^+ / h_k)^2 = 1.
+    template <int dim>
+    inline double
+    godunov_update(std::array<std::pair<double, double>, dim> a_h,
+                   const unsigned int                         n)
+    {
+      if constexpr (dim == 1)
+        return a_h[0].first + a_h[0].second;
+      // Insertion sort of the (at most dim) pairs by value.
+      for (unsigned int i = 1; i < n && i < dim; ++i)
+        for (unsigned int j = i; j > 0 && a_h[j].first < a_h[j - 1].first; --j)
+          std::swap(a_h[j], a_h[j - 1]);
+      double u  = a_h[0].first + a_h[0].second;
+      double s0 = 0, s1 = 0, s2 = 0; // sums of 1/h^2, a/h^2, a^2/h^2
+      for (unsigned int m = 0; m < n && m < dim; ++m)
+        {
+          if (m > 0 && u <= a_h[m].first)
+            break;
+          const double w = 1. / (a_h[m].second * a_h[m].second);
+          s0 += w;
+          s1 += w * a_h[m].first;
+          s2 += w * a_h[m].first * a_h[m].first;
+          const double discriminant = s1 * s1 - s0 * (s2 - 1);
+          if (discriminant < 0)
+            break;
+          u = (s1 + std::sqrt(discriminant)) / s0;
+        }
+      return u;
+    }
+  } // namespace
+
+  template <int dim>
+  void
+  LevelSet<dim>::update_region(const CellTable<dim> &table,
+                               MaterialPoints<dim>  &points)
+  {
+    using Props               = ParticleProperties<dim>;
+    constexpr double infinity = std::numeric_limits<double>::infinity();
+    if (Utilities::MPI::n_mpi_processes(table.communicator) > 1)
+      points.handler.exchange_ghost_particles();
+
+    // 1. Distance from the centres to the union of the particle domains,
+    //    over the points of each cell and its vertex neighbours.
+    d.assign(table.n_cells(), infinity);
+    std::vector<unsigned int> near; // the cells with d: the first layer
+    const double              exponent = 1. / dim;
+    for (const unsigned int k : points.occupied_cells(/*with_ghosts=*/true))
+      {
+        near.insert(near.end(),
+                    table.vertex_neighbors_begin(k),
+                    table.vertex_neighbors_end(k));
+        for (const auto &particle :
+             points.handler.particles_in_cell(table.cells[k]))
+          {
+            const Point<dim> x = particle.get_location();
+            const double     l =
+              0.5 *
+              std::pow(particle.get_properties()[Props::volume], exponent);
+            for (auto c = table.vertex_neighbors_begin(k);
+                 c != table.vertex_neighbors_end(k);
+                 ++c)
+              d[*c] = std::min(d[*c], distance_to_box(table.centres[*c], x, l));
+          }
+      }
+    // A ghost cell's owner knows all points around it, this rank only
+    // those of its ghost cells: the ghosts take their owners' d, which adds
+    // the ghost cells next to the other ranks' points (and their
+    // neighbours here) to the region.
+    table.exchange_to_ghosts(d);
+    for (const unsigned int k : table.ghost_cells)
+      if (std::isfinite(d[k]))
+        near.push_back(k);
+    // Two more layers of vertex neighbours. A rank knows every neighbour of
+    // its own cells, so it numbers their layers right; the owners' numbers
+    // then go to the ghosts before the next layer, and the region is the
+    // same on any number of ranks.
+    std::vector<unsigned char> layer(table.n_cells(), 0);
+    region.clear();
+    const auto add = [&](const unsigned int k, const unsigned char l) {
+      if (layer[k] == 0)
+        {
+          layer[k] = l;
+          region.push_back(k);
+        }
+    };
+    for (const unsigned int k : near)
+      add(k, 1);
+    const bool parallel =
+      Utilities::MPI::n_mpi_processes(table.communicator) > 1;
+    for (unsigned char l = 2; l <= 3; ++l)
+      {
+        const std::size_t previous = region.size();
+        for (std::size_t i = 0; i < previous; ++i)
+          if (layer[region[i]] == l - 1)
+            for (auto k = table.vertex_neighbors_begin(region[i]);
+                 k != table.vertex_neighbors_end(region[i]);
+                 ++k)
+              add(*k, l);
+        if (parallel)
+          {
+            table.exchange_to_ghosts(layer);
+            for (const unsigned int k : table.ghost_cells)
+              if (layer[k] != 0)
+                region.push_back(k);
+            std::sort(region.begin(), region.end());
+            region.erase(std::unique(region.begin(), region.end()),
+                         region.end());
+          }
+      }
+    std::sort(region.begin(), region.end());
+    owned_region.clear();
+    for (const unsigned int k : region)
+      if (table.owned[k])
+        owned_region.push_back(k);
+  }
+
+  template <int dim>
+  void
+  LevelSet<dim>::compute(const CellTable<dim> &table,
+                         MaterialPoints<dim>  &points)
+  {
+    const unsigned int n        = table.n_cells();
+    constexpr double   infinity = std::numeric_limits<double>::infinity();
+    update_region(table, points); // and d in its first layer
+    // The loops below visit the region's cells only; the vectors are
+    // filled, not visited, outside it.
+
+    // One closing radius for all cells (u of cells with different r would
+    // not compare): half the finest cell edge.
+    if (r_generation != table.generation)
+      {
+        r_min = infinity;
+        for (const unsigned int k : table.owned_cells)
+          r_min = std::min(r_min,
+                           0.5 * *std::min_element(table.extents[k].begin(),
+                                                   table.extents[k].end()));
+        r_min        = Utilities::MPI::min(r_min, table.communicator);
+        r_generation = table.generation;
+      }
+    const double r = r_min;
+
+    // The rest of the region: d from the eikonal |grad d| = 1, swept
+    // outwards from the cells with d.
+    std::array<std::pair<double, double>, dim> a_h;
+    const auto upwind = [&](const unsigned int         k,
+                            const std::vector<double> &f) {
+      std::array<double, dim> a, h;
+      a.fill(infinity);
+      h.fill(1.);
+      for (auto face = table.faces_begin(k); face != table.faces_end(k); ++face)
+        if (face->neighbor >= 0 && std::isfinite(f[face->neighbor]) &&
+            f[face->neighbor] < a[face->direction])
+          {
+            a[face->direction] = f[face->neighbor];
+            h[face->direction] = face->distance;
+          }
+      unsigned int m = 0;
+      for (unsigned int e = 0; e < dim; ++e)
+        if (a[e] < infinity)
+          a_h[m++] = {a[e], h[e]};
+      return m > 0 ? godunov_update<dim>(a_h, m) : infinity;
+    };
+    std::vector<unsigned char> known(owned_region.size());
+    for (unsigned int i = 0; i < owned_region.size(); ++i)
+      known[i] = std::isfinite(d[owned_region[i]]);
+    for (unsigned int sweep = 0; sweep < 2; ++sweep)
+      {
+        for (unsigned int i = 0; i < owned_region.size(); ++i)
+          if (!known[i])
+            {
+              const unsigned int k = owned_region[i];
+              d[k]                 = std::min(d[k], upwind(k, d));
+            }
+        table.exchange_to_ghosts(d);
+      }
+
+    // 2. Depth u = -psi into the covering set {d < r}: fixed outside it,
+    //    swept inwards (forward and backward orders alternate).
+    u.assign(n, infinity);
+    for (const unsigned int k : region)
+      if (d[k] >= r)
+        u[k] = std::isfinite(d[k]) ? r - d[k] : -infinity;
+    for (unsigned int sweep = 0; sweep < n_sweeps; ++sweep)
+      {
+        const unsigned int n_owned = owned_region.size();
+        for (unsigned int i = 0; i < n_owned; ++i)
+          {
+            const unsigned int k =
+              owned_region[sweep % 2 == 0 ? i : n_owned - 1 - i];
+            if (!(d[k] < r))
+              continue;
+            u[k] = std::min(u[k], upwind(k, u));
+          }
+        table.exchange_to_ghosts(u);
+      }
+
+    // 3. phi = psi + r; cells the band did not reach lie deep inside. The
+    //    ghost cells too (d and u are their owners'), so that every rank
+    //    sees its ghosts as their owners do.
+    phi.assign(n, 4 * r);
+    type.assign(n, CellType::air);
+    const auto set_phi = [&](const unsigned int k) {
+      if (d[k] >= r)
+        phi[k] = std::isfinite(d[k]) ? d[k] : 4 * r;
+      else
+        phi[k] = std::isfinite(u[k]) ? r - u[k] : -4 * r;
+      type[k] = phi[k] < 0 ? CellType::fluid : CellType::air;
+    };
+    for (const unsigned int k : region)
+      set_phi(k);
+    for (const unsigned int k : table.ghost_cells)
+      set_phi(k);
+  }
+
+  template class LevelSet<1>;
+  template class LevelSet<2>;
+  template class LevelSet<3>;
+} // namespace impm

@@ -1,0 +1,481 @@
+#include <deal.II/base/mpi.h>
+
+#include <deal.II/distributed/tria.h>
+
+#include <impm/grid/adaptive_refinement.h>
+#include <impm/core/exceptions.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <limits>
+#include <map>
+
+namespace impm
+{
+  template <int dim>
+  AdaptiveRefinement<dim>::~AdaptiveRefinement()
+  {
+    weight_connection.disconnect();
+  }
+
+  template <int dim>
+  void
+  AdaptiveRefinement<dim>::declare_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Grid");
+    prm.enter_subsection("Adaptive refinement");
+    prm.declare_entry(
+      "Enabled",
+      "false",
+      Patterns::Bool(),
+      "Refine the grid near the free surface or the material and coarsen it "
+      "elsewhere, every Interval steps (Dimension 2 or 3, Interpolation = "
+      "MPM, not with the advected level set or the moving-mesh scheme).");
+    prm.declare_entry("Maximum level",
+                      "2",
+                      Patterns::Integer(1, 12),
+                      "Refinement levels above the coarse Cell size: the "
+                      "finest cells have edge Cell size / 2^Maximum level.");
+    prm.declare_entry(
+      "Criterion",
+      "free surface",
+      Patterns::Selection("free surface|material"),
+      "free surface: refine the cells near a fluid-air crossing of the level "
+      "set (iMPM, WCMPM). material: refine the cells near any cell holding "
+      "material points.");
+    prm.declare_entry(
+      "Band width",
+      "3",
+      Patterns::Double(0),
+      "A cell is refined when its centre lies within this many cells of its "
+      "own size of the surface (or material), and coarsened beyond this "
+      "many plus one cells of its parent's size. Points move up to CFL "
+      "number cells per step, so Band width should be at least CFL number x "
+      "Interval.");
+    prm.declare_entry(
+      "Interval",
+      "5",
+      Patterns::Integer(1),
+      "Steps between two adaptations. On more than one MPI rank, also the "
+      "steps between two checks of the load balance (with or without "
+      "Enabled): the cells are repartitioned, each weighing 1 + 10 x the "
+      "points it holds, when a rank's summed weight is more than 10% above "
+      "the mean.");
+    prm.leave_subsection();
+    prm.leave_subsection();
+  }
+
+  template <int dim>
+  void
+  AdaptiveRefinement<dim>::parse_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Grid");
+    prm.enter_subsection("Adaptive refinement");
+    enabled       = prm.get_bool("Enabled");
+    maximum_level = prm.get_integer("Maximum level");
+    criterion     = prm.get("Criterion") == "material" ? Criterion::material
+                                                       : Criterion::free_surface;
+    band_width    = prm.get_double("Band width");
+    interval      = prm.get_integer("Interval");
+    prm.leave_subsection();
+    prm.leave_subsection();
+  }
+
+  template <int dim>
+  void
+  AdaptiveRefinement<dim>::initialize(BackgroundGrid<dim> &grid,
+                                      MaterialPoints<dim> &points)
+  {
+    if constexpr (dim > 1)
+      {
+        using cell_iterator = typename Triangulation<dim>::cell_iterator;
+        using CellStatus    = typename Triangulation<dim>::CellStatus;
+        weight_connection.disconnect();
+        weight_connection = grid.get_triangulation().signals.weight.connect(
+          [&points](const cell_iterator &cell,
+                    const CellStatus     status) -> unsigned int {
+            unsigned int n = 0;
+            if (status == Triangulation<dim>::CELL_COARSEN)
+              for (const auto &child : cell->child_iterators())
+                n += points.handler.n_particles_in_cell(child);
+            else if (status != Triangulation<dim>::CELL_INVALID)
+              n = points.handler.n_particles_in_cell(cell);
+            return cell_weight(n);
+          });
+      }
+    (void)grid;
+    (void)points;
+  }
+
+  template <int dim>
+  bool
+  AdaptiveRefinement<dim>::flag_cells(const BackgroundGrid<dim> &grid,
+                                      const CellTable<dim>      &table,
+                                      const LevelSet<dim>       &level_set,
+                                      MaterialPoints<dim>       &points)
+  {
+    const unsigned int n        = table.n_cells();
+    const double       infinity = std::numeric_limits<double>::max();
+
+    // The seed cells, on the owned cells, then on the ghosts.
+    distance.assign(n, infinity);
+    for (const unsigned int c : table.owned_cells)
+      {
+        bool seed = false;
+        if (criterion == Criterion::material)
+          seed = points.handler.n_particles_in_cell(table.cells[c]) > 0;
+        else
+          for (auto k = table.vertex_neighbors_begin(c);
+               k != table.vertex_neighbors_end(c) && !seed;
+               ++k)
+            seed = level_set.type[*k] != level_set.type[c];
+        if (seed)
+          distance[c] = 0;
+      }
+    table.exchange_to_ghosts(distance);
+
+    // Shortest centre-to-centre paths, cut beyond the largest distance any
+    // flag reads (a coarse cell's coarsening threshold).
+    const double cut   = (band_width + 2) * 2 * grid.cell_size;
+    const auto   relax = [&](const unsigned int c) {
+      double best = distance[c];
+      for (auto k = table.vertex_neighbors_begin(c);
+           k != table.vertex_neighbors_end(c);
+           ++k)
+        if (distance[*k] < infinity)
+          best = std::min(best,
+                          distance[*k] +
+                            table.centres[c].distance(table.centres[*k]));
+      if (best < distance[c] && best <= cut)
+        {
+          distance[c] = best;
+          return true;
+        }
+      return false;
+    };
+    std::vector<unsigned char> queued(n, 0);
+    std::deque<unsigned int>   queue;
+    for (const unsigned int c : table.owned_cells)
+      queue.push_back(c), queued[c] = 1;
+    while (true)
+      {
+        while (!queue.empty())
+          {
+            const unsigned int c = queue.front();
+            queue.pop_front();
+            queued[c] = 0;
+            if (!relax(c))
+              continue;
+            for (auto k = table.vertex_neighbors_begin(c);
+                 k != table.vertex_neighbors_end(c);
+                 ++k)
+              if (table.owned[*k] && !queued[*k])
+                queue.push_back(*k), queued[*k] = 1;
+          }
+        // Other ranks' shorter paths arrive through the ghosts.
+        std::vector<double> before(distance);
+        table.exchange_to_ghosts(distance);
+        bool changed = false;
+        for (unsigned int c = 0; c < n; ++c)
+          if (!table.owned[c] && table.relevant[c] && distance[c] < before[c])
+            {
+              changed = true;
+              for (auto k = table.vertex_neighbors_begin(c);
+                   k != table.vertex_neighbors_end(c);
+                   ++k)
+                if (table.owned[*k] && !queued[*k])
+                  queue.push_back(*k), queued[*k] = 1;
+            }
+        if (!Utilities::MPI::logical_or(changed, table.communicator))
+          break;
+      }
+
+    // Only a cell the surface is about to reach (half the band) makes the
+    // adaptation necessary: p4est's refinement costs about 5 us per cell of
+    // the whole grid, so flags farther out wait for the next one.
+    bool needed = false;
+    for (const unsigned int c : table.owned_cells)
+      {
+        const auto        &cell  = table.cells[c];
+        const unsigned int level = cell->level();
+        const double       h     = table.extents[c][0];
+        const unsigned int minimum_level =
+          grid.static_refinement_levels > 0 &&
+              grid.static_refinement_region.value(table.centres[c]) > 0.5
+            ? grid.static_refinement_levels
+            : 0;
+        cell->clear_refine_flag();
+        cell->clear_coarsen_flag();
+        if (level < minimum_level ||
+            (level < maximum_level && distance[c] < band_width * h))
+          {
+            cell->set_refine_flag();
+            needed = needed || level < minimum_level ||
+                     distance[c] < 0.5 * band_width * h;
+          }
+        else if (level > minimum_level &&
+                 distance[c] > (band_width + 1) * 2 * h)
+          cell->set_coarsen_flag();
+      }
+    return Utilities::MPI::logical_or(needed, table.communicator);
+  }
+
+  template <int dim>
+  void
+  AdaptiveRefinement<dim>::execute(BackgroundGrid<dim> &grid,
+                                   MaterialPoints<dim> &points)
+  {
+    if constexpr (dim == 1)
+      {
+        (void)grid;
+        (void)points;
+        Assert(false, ExcNotImplemented());
+      }
+    else
+      {
+        auto &tria = dynamic_cast<parallel::distributed::Triangulation<dim> &>(
+          grid.get_triangulation());
+        using cell_iterator = typename Triangulation<dim>::cell_iterator;
+        using CellStatus    = typename Triangulation<dim>::CellStatus;
+        const unsigned int n_fields = transferred_fields.size();
+
+        unsigned int handle = numbers::invalid_unsigned_int;
+        if (n_fields > 0)
+          handle = tria.register_data_attach(
+            [&](const cell_iterator &cell, const CellStatus status) {
+              std::vector<double> values(n_fields, 0.);
+              for (unsigned int f = 0; f < n_fields; ++f)
+                {
+                  const std::vector<double> &field = *transferred_fields[f];
+                  if (status == Triangulation<dim>::CELL_COARSEN)
+                    {
+                      for (const auto &child : cell->child_iterators())
+                        values[f] += field[child->active_cell_index()];
+                      values[f] /= cell->n_children();
+                    }
+                  else
+                    values[f] = field[cell->active_cell_index()];
+                }
+              std::vector<char> buffer(n_fields * sizeof(double));
+              std::memcpy(buffer.data(), values.data(), buffer.size());
+              return buffer;
+            },
+            /*returns_variable_size_data=*/false);
+
+        points.handler.prepare_for_coarsening_and_refinement();
+        tria.execute_coarsening_and_refinement(); // also repartitions
+        points.handler.unpack_after_coarsening_and_refinement();
+
+        if (n_fields > 0)
+          {
+            for (auto *field : transferred_fields)
+              field->assign(tria.n_active_cells(), 0.);
+            tria.notify_ready_to_unpack(
+              handle,
+              [&](const cell_iterator &cell,
+                  const CellStatus     status,
+                  const boost::iterator_range<std::vector<char>::const_iterator>
+                    &data) {
+                std::vector<double> values(n_fields);
+                std::memcpy(values.data(),
+                            &*data.begin(),
+                            n_fields * sizeof(double));
+                for (unsigned int f = 0; f < n_fields; ++f)
+                  if (status == Triangulation<dim>::CELL_REFINE)
+                    for (const auto &child : cell->child_iterators())
+                      (*transferred_fields[f])[child->active_cell_index()] =
+                        values[f];
+                  else
+                    (*transferred_fields[f])[cell->active_cell_index()] =
+                      values[f];
+              });
+          }
+        grid.setup_dofs();
+        ++n_adaptations;
+      }
+  }
+
+  template <int dim>
+  std::pair<unsigned int, unsigned int>
+  AdaptiveRefinement<dim>::split_and_merge(const BackgroundGrid<dim> &grid,
+                                           CellTable<dim>            &table,
+                                           MaterialPoints<dim>       &points,
+                                           const double               time)
+  {
+    using Props                        = ParticleProperties<dim>;
+    constexpr unsigned int n_family    = 1u << dim;
+    const unsigned int     n           = points.particles_per_cell;
+    const unsigned int     n_slots     = Utilities::pow(n, dim);
+    const double           split_ratio = 0.6 * n_family;
+    const double           merge_ratio = 1.5 / n_family;
+
+    struct NewPoint
+    {
+      Point<dim>                                        location;
+      std::array<double, Props::n_properties>           properties;
+      typename Triangulation<dim>::active_cell_iterator cell;
+    };
+    std::vector<NewPoint> created;
+    std::vector<typename Particles::ParticleHandler<dim>::particle_iterator>
+                 removed;
+    unsigned int n_split_here = 0;
+
+    // A point stays inside the box by a sliver of its spacing.
+    const auto clamp = [&](Point<dim> x, const double margin) {
+      for (unsigned int d = 0; d < dim; ++d)
+        x[d] = std::clamp(x[d],
+                          grid.lower_corner[d] + margin,
+                          grid.upper_corner[d] - margin);
+      return x;
+    };
+
+    using iterator =
+      typename Particles::ParticleHandler<dim>::particle_iterator;
+    std::map<std::pair<unsigned int, int>, std::vector<iterator>> slots;
+    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+      {
+        if (!cell->is_locally_owned() ||
+            points.handler.n_particles_in_cell(cell) == 0)
+          continue;
+        const double regular_volume = cell->measure() / n_slots;
+        slots.clear();
+        const auto range = points.handler.particles_in_cell(cell);
+        for (auto particle = range.begin(); particle != range.end(); ++particle)
+          {
+            ArrayView<double> props = particle->get_properties();
+            const double      ratio = props[Props::volume] / regular_volume;
+            if (ratio > split_ratio)
+              {
+                // 2^dim children at +-1/4 of the spacing: the regular
+                // seeding of the finer cell for a regularly seeded point.
+                const double spacing = std::pow(props[Props::volume], 1. / dim);
+                std::array<double, Props::n_properties> child;
+                std::copy(props.begin(), props.end(), child.begin());
+                child[Props::mass] /= n_family;
+                child[Props::volume] /= n_family;
+                const Point<dim> x = particle->get_location();
+                for (unsigned int k = 0; k < n_family; ++k)
+                  {
+                    Tensor<1, dim> offset;
+                    for (unsigned int d = 0; d < dim; ++d)
+                      offset[d] = ((k >> d) & 1 ? 0.25 : -0.25) * spacing;
+                    std::array<double, Props::n_properties> p = child;
+                    for (unsigned int d = 0; d < dim; ++d)
+                      p[Props::initial_position + d] += offset[d];
+                    const Point<dim> y = clamp(x + offset, 1e-3 * spacing);
+                    if (k == 0)
+                      {
+                        particle->set_location(y);
+                        std::copy(p.begin(), p.end(), props.begin());
+                      }
+                    else
+                      created.push_back({y, p, cell});
+                  }
+                ++n_split_here;
+              }
+            else if (ratio < merge_ratio)
+              {
+                const Point<dim> xi     = particle->get_reference_location();
+                unsigned int     slot   = 0;
+                unsigned int     stride = 1;
+                for (unsigned int d = 0; d < dim; ++d, stride *= n)
+                  slot += std::min(n - 1,
+                                   static_cast<unsigned int>(
+                                     std::max(0., xi[d]) * n)) *
+                          stride;
+                slots[{slot,
+                       static_cast<int>(
+                         std::lround(props[Props::material_id]))}]
+                  .push_back(particle);
+              }
+          }
+        for (auto &[key, group] : slots)
+          {
+            if (group.size() < 2)
+              continue;
+            // The survivor is the point with the smallest id, so that a
+            // tracked point (point displacement) survives where it can.
+            std::sort(group.begin(),
+                      group.end(),
+                      [](const iterator &a, const iterator &b) {
+                        return a->get_id() < b->get_id();
+                      });
+            double                                  mass = 0, volume = 0;
+            Tensor<1, dim>                          moment, momentum;
+            std::array<double, Props::n_properties> sum{};
+            for (const auto &p : group)
+              {
+                const ArrayView<const double> q = p->get_properties();
+                const double                  m = q[Props::mass];
+                mass += m;
+                volume += q[Props::volume];
+                for (unsigned int d = 0; d < dim; ++d)
+                  {
+                    moment[d] += m * p->get_location()[d];
+                    momentum[d] += m * q[Props::velocity + d];
+                  }
+                for (unsigned int i = Props::stress; i < Props::material_id;
+                     ++i)
+                  sum[i] += m * q[i];
+              }
+            ArrayView<double> props = group[0]->get_properties();
+            props[Props::mass]      = mass;
+            props[Props::volume]    = volume;
+            for (unsigned int d = 0; d < dim; ++d)
+              props[Props::velocity + d] = momentum[d] / mass;
+            for (unsigned int i = Props::stress; i < Props::material_id; ++i)
+              props[i] = sum[i] / mass;
+            Point<dim> centre;
+            for (unsigned int d = 0; d < dim; ++d)
+              centre[d] = moment[d] / mass;
+            group[0]->set_location(centre);
+            removed.insert(removed.end(), group.begin() + 1, group.end());
+          }
+      }
+    const unsigned int n_merged_here = removed.size();
+    // Collective (it updates the global counts) even with nothing to remove.
+    points.handler.remove_particles(removed);
+
+    // Globally unique ids for the new points, after every id in use.
+    types::particle_index id =
+      points.handler.get_next_free_particle_index() +
+      MaterialPoints<dim>::points_on_lower_ranks(created.size(),
+                                                 grid.communicator);
+    for (const NewPoint &p : created)
+      points.handler.insert_particle(
+        p.location,
+        Point<dim>::unit_vector(0) * 0.5,
+        id++,
+        p.cell,
+        ArrayView<const double>(p.properties.data(), p.properties.size()));
+    // New and moved points find their cells (the reference locations of
+    // every point are recomputed).
+    points.sort_into_cells(grid, table, time);
+    n_split += Utilities::MPI::sum(n_split_here, grid.communicator);
+    n_merged += Utilities::MPI::sum(n_merged_here, grid.communicator);
+    return {n_split_here, n_merged_here};
+  }
+
+  template <int dim>
+  double
+  AdaptiveRefinement<dim>::imbalance(const BackgroundGrid<dim> &grid,
+                                     const MaterialPoints<dim> &points) const
+  {
+    // The partition's own measure: the summed cell weights of each rank.
+    double         local        = 0;
+    const MPI_Comm communicator = grid.communicator;
+    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+      if (cell->is_locally_owned())
+        local += cell_weight(points.handler.n_particles_in_cell(cell));
+    const double most = Utilities::MPI::max(local, communicator);
+    const double mean = Utilities::MPI::sum(local, communicator) /
+                        Utilities::MPI::n_mpi_processes(communicator);
+    return mean > 0 ? most / mean : 1.;
+  }
+
+  template class AdaptiveRefinement<1>;
+  template class AdaptiveRefinement<2>;
+  template class AdaptiveRefinement<3>;
+} // namespace impm

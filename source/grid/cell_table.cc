@@ -1,0 +1,251 @@
+#include <deal.II/base/mpi.h>
+
+#include <deal.II/distributed/tria_base.h>
+#include <deal.II/grid/grid_tools.h>
+
+#include <impm/grid/cell_table.h>
+
+#include <algorithm>
+
+namespace impm
+{
+  template <int dim>
+  CellTable<dim>::~CellTable()
+  {
+    connection.disconnect();
+  }
+
+  template <int dim>
+  void
+  CellTable<dim>::update(const Triangulation<dim> &tria)
+  {
+    if (&tria != triangulation)
+      {
+        connection.disconnect();
+        triangulation = &tria;
+        connection    = tria.signals.any_change.connect([this]() {
+          changed = true;
+        });
+        changed       = true;
+        const auto *parallel_tria =
+          dynamic_cast<const parallel::TriangulationBase<dim> *>(&tria);
+        communicator = parallel_tria != nullptr
+                         ? parallel_tria->get_communicator()
+                         : MPI_COMM_SELF;
+      }
+    if (!changed)
+      return;
+    changed = false;
+    ++generation;
+
+    const unsigned int n = tria.n_active_cells();
+    cells.resize(n);
+    centres.assign(n, Point<dim>());
+    lower.assign(n, Point<dim>());
+    extents.assign(n, {});
+    owned.assign(n, 0);
+    relevant.assign(n, 0);
+    owned_cells.clear();
+    ghost_cells.clear();
+    face_start.assign(n + 1, 0);
+    faces.clear();
+    group_cells.clear();
+    for (const auto &cell : tria.active_cell_iterators())
+      {
+        const unsigned int c = cell->active_cell_index();
+        cells[c]             = cell;
+        if (cell->is_artificial())
+          continue;
+        relevant[c] = 1;
+        if (cell->is_locally_owned())
+          {
+            owned[c] = 1;
+            owned_cells.push_back(c);
+          }
+        else
+          ghost_cells.push_back(c);
+        // Cartesian cells: vertex 0 is the lower corner.
+        lower[c]   = cell->vertex(0);
+        centres[c] = cell->center();
+        for (unsigned int d = 0; d < dim; ++d)
+          extents[c][d] = cell->extent_in_direction(d);
+      }
+    for (unsigned int c = 0; c < n; ++c)
+      {
+        face_start[c] = faces.size();
+        if (!relevant[c])
+          continue;
+        const auto &cell = cells[c];
+        for (unsigned int f = 0; f < 2 * dim; ++f)
+          {
+            const unsigned int d    = f / 2;
+            double             area = 1;
+            for (unsigned int e = 0; e < dim; ++e)
+              if (e != d)
+                area *= extents[c][e];
+            if (cell->at_boundary(f))
+              {
+                faces.push_back(
+                  {-1,
+                   static_cast<unsigned char>(d),
+                   static_cast<unsigned char>(f % 2),
+                   static_cast<unsigned char>(cell->face(f)->boundary_id()),
+                   3,
+                   area,
+                   extents[c][d]});
+                continue;
+              }
+            if constexpr (dim > 1)
+              if (cell->neighbor(f)->has_children())
+                {
+                  // Finer neighbours behind a hanging face: one entry per
+                  // subface, all sharing the group of the fine cells.
+                  const unsigned int group_begin = group_cells.size();
+                  for (unsigned int s = 0; s < cell->face(f)->n_children(); ++s)
+                    group_cells.push_back(cell->neighbor_child_on_subface(f, s)
+                                            ->active_cell_index());
+                  const unsigned int group_end = group_cells.size();
+                  for (unsigned int s = 0; s < cell->face(f)->n_children(); ++s)
+                    {
+                      const auto child = cell->neighbor_child_on_subface(f, s);
+                      const unsigned int k        = child->active_cell_index();
+                      double             sub_area = 1;
+                      for (unsigned int e = 0; e < dim; ++e)
+                        if (e != d)
+                          sub_area *= child->extent_in_direction(e);
+                      faces.push_back(
+                        {static_cast<int>(k),
+                         static_cast<unsigned char>(d),
+                         static_cast<unsigned char>(f % 2),
+                         0,
+                         2,
+                         sub_area,
+                         0.5 * (extents[c][d] + child->extent_in_direction(d)),
+                         group_begin,
+                         group_end});
+                    }
+                  continue;
+                }
+            auto neighbor = cell->neighbor(f);
+            while (neighbor->has_children()) // 1D: the adjacent child
+              neighbor = neighbor->child(f == 0 ? 1 : 0);
+            const unsigned int k           = neighbor->active_cell_index();
+            unsigned int       group_begin = 0, group_end = 0;
+            if constexpr (dim > 1)
+              if (neighbor->level() < cell->level())
+                {
+                  // This cell's siblings on the parent's face f.
+                  group_begin       = group_cells.size();
+                  const auto parent = cell->parent();
+                  for (unsigned int s = 0;
+                       s < GeometryInfo<dim>::max_children_per_face;
+                       ++s)
+                    group_cells.push_back(
+                      parent
+                        ->child(GeometryInfo<dim>::child_cell_on_face(
+                          RefinementCase<dim>::isotropic_refinement,
+                          f,
+                          s))
+                        ->active_cell_index());
+                  group_end = group_cells.size();
+                }
+            faces.push_back(
+              {static_cast<int>(k),
+               static_cast<unsigned char>(d),
+               static_cast<unsigned char>(f % 2),
+               0,
+               static_cast<unsigned char>(
+                 neighbor->level() < cell->level() ? 1 : 0),
+               area, // a coarser neighbour: this cell's face is the subface
+               0.5 * (extents[c][d] + neighbor->extent_in_direction(d)),
+               group_begin,
+               group_end});
+          }
+      }
+    face_start[n] = faces.size();
+
+    // Cells sharing a vertex.
+    const auto vertex_to_cells = GridTools::vertex_to_cell_map(tria);
+    vertex_neighbor_start.assign(n + 1, 0);
+    vertex_neighbors.clear();
+    std::vector<unsigned int> list;
+    for (unsigned int c = 0; c < n; ++c)
+      {
+        vertex_neighbor_start[c] = vertex_neighbors.size();
+        if (!relevant[c])
+          continue;
+        list.clear();
+        list.push_back(c);
+        for (const unsigned int v : cells[c]->vertex_indices())
+          for (const auto &other : vertex_to_cells[cells[c]->vertex_index(v)])
+            if (!other->is_artificial())
+              list.push_back(other->active_cell_index());
+        std::sort(list.begin() + 1, list.end());
+        list.erase(std::unique(list.begin() + 1, list.end()), list.end());
+        list.erase(std::remove(list.begin() + 1, list.end(), c), list.end());
+        vertex_neighbors.insert(vertex_neighbors.end(),
+                                list.begin(),
+                                list.end());
+      }
+    vertex_neighbor_start[n] = vertex_neighbors.size();
+  }
+
+  template <int dim>
+  int
+  CellTable<dim>::find_near(const unsigned int c, const Point<dim> &p) const
+  {
+    for (auto k = vertex_neighbors_begin(c); k != vertex_neighbors_end(c); ++k)
+      {
+        bool inside = true;
+        for (unsigned int d = 0; d < dim && inside; ++d)
+          inside =
+            p[d] >= lower[*k][d] && p[d] <= lower[*k][d] + extents[*k][d];
+        if (inside)
+          return static_cast<int>(*k);
+      }
+    return -1;
+  }
+
+  template <int dim>
+  template <typename T>
+  void
+  CellTable<dim>::exchange_to_ghosts(std::vector<T> &data) const
+  {
+    const auto *parallel_tria =
+      dynamic_cast<const parallel::TriangulationBase<dim> *>(triangulation);
+    if (parallel_tria == nullptr ||
+        Utilities::MPI::n_mpi_processes(parallel_tria->get_communicator()) == 1)
+      return;
+    using cell_iterator = typename Triangulation<dim>::active_cell_iterator;
+    GridTools::exchange_cell_data_to_ghosts<T, Triangulation<dim>>(
+      *triangulation,
+      [&](const cell_iterator &cell) {
+        return std_cxx17::optional<T>(data[cell->active_cell_index()]);
+      },
+      [&](const cell_iterator &cell, const T &value) {
+        data[cell->active_cell_index()] = value;
+      });
+  }
+
+  template class CellTable<1>;
+  template class CellTable<2>;
+  template class CellTable<3>;
+  template void
+  CellTable<1>::exchange_to_ghosts(std::vector<double> &) const;
+  template void
+  CellTable<2>::exchange_to_ghosts(std::vector<double> &) const;
+  template void
+  CellTable<3>::exchange_to_ghosts(std::vector<double> &) const;
+  template void
+  CellTable<1>::exchange_to_ghosts(std::vector<int> &) const;
+  template void
+  CellTable<2>::exchange_to_ghosts(std::vector<int> &) const;
+  template void
+  CellTable<3>::exchange_to_ghosts(std::vector<int> &) const;
+  template void
+  CellTable<1>::exchange_to_ghosts(std::vector<unsigned char> &) const;
+  template void
+  CellTable<2>::exchange_to_ghosts(std::vector<unsigned char> &) const;
+  template void
+  CellTable<3>::exchange_to_ghosts(std::vector<unsigned char> &) const;
+} // namespace impm

@@ -1,0 +1,856 @@
+#include <deal.II/base/mpi.h>
+
+#include <deal.II/lac/vector.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/methods/explicit/explicit_mpm.h>
+#include <impm/particles/particle_properties.h>
+#include <impm/core/phase_timer.h>
+#include <impm/particles/shape_functions.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace impm
+{
+  namespace
+  {
+    // Moving mesh (seed 2 section 2.2): the cell map moved by the nodal
+    // displacements u_v, F = I + sum_v u_v (x) dN_v/dX; the gradients in the
+    // current configuration are F^-T dN_v/dX.
+    template <int dim, std::size_t n_vertices>
+    void
+    map_gradients_to_deformed_cell(
+      std::array<std::array<double, n_vertices>, dim>       &gradient,
+      const std::array<std::array<double, n_vertices>, dim> &u)
+    {
+      Tensor<2, dim> F = unit_symmetric_tensor<dim>();
+      for (unsigned int v = 0; v < n_vertices; ++v)
+        for (unsigned int c = 0; c < dim; ++c)
+          for (unsigned int d = 0; d < dim; ++d)
+            F[c][d] += u[c][v] * gradient[d][v];
+      const Tensor<2, dim> F_inverse_transpose = transpose(invert(F));
+      for (unsigned int v = 0; v < n_vertices; ++v)
+        {
+          Tensor<1, dim> g;
+          for (unsigned int d = 0; d < dim; ++d)
+            g[d] = gradient[d][v];
+          g = F_inverse_transpose * g;
+          for (unsigned int d = 0; d < dim; ++d)
+            gradient[d][v] = g[d];
+        }
+    }
+  } // namespace
+
+  StressUpdateScheme
+  parse_stress_update_scheme(const std::string &name)
+  {
+    if (name == "USF")
+      return StressUpdateScheme::USF;
+    if (name == "USL")
+      return StressUpdateScheme::USL;
+    if (name == "MUSL")
+      return StressUpdateScheme::MUSL;
+    if (name == "moving mesh")
+      return StressUpdateScheme::moving_mesh;
+    throw InputError("Time stepping/Scheme = " + name +
+                     " is not one of USF, USL, MUSL, moving mesh.");
+  }
+
+  template <int dim>
+  ExplicitMPM<dim>::ExplicitMPM(const BackgroundGrid<dim> &grid,
+                                CellTable<dim>            &cells,
+                                MaterialPoints<dim>       &points,
+                                const LinearElastic<dim>  &material,
+                                const Tensor<1, dim>      &gravity)
+      : grid(grid)
+      , cells(cells)
+      , points(points)
+      , material(material)
+      , gravity(gravity)
+  {}
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::reinit_nodal_fields()
+  {
+    mass.reinit(grid.locally_owned_dofs,
+                grid.locally_relevant_dofs,
+                grid.communicator);
+    momentum.reinit(mass);
+    force.reinit(mass);
+    viscous_diagonal.reinit(mass);
+    velocity_old.reinit(mass);
+    velocity_new.reinit(mass);
+    velocity_stress.reinit(mass);
+    displacement.reinit(mass);
+    moving_mesh_started = false;
+
+    // Every locally owned cell's nodal entries, as indices into the vectors'
+    // local storage (owned, then ghost), so the particle loops neither look
+    // up global indices nor go through the constraints where a cell has no
+    // hanging node.
+    cells.update(grid.get_triangulation());
+    const auto                          &partitioner = *mass.get_partitioner();
+    const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
+    std::vector<types::global_dof_index> dof_indices(n_dofs);
+    cell_dofs.assign(cells.n_cells(), {});
+    cell_constrained.assign(cells.n_cells(), 0);
+    for (const unsigned int j : cells.owned_cells)
+      {
+        grid.dof_cell(cells.cells[j])->get_dof_indices(dof_indices);
+        for (unsigned int v = 0; v < n_vertices; ++v)
+          for (unsigned int c = 0; c < dim; ++c)
+            {
+              const auto i              = dof_indices[grid.local_dof[v][c]];
+              cell_dofs[j][v * dim + c] = partitioner.global_to_local(i);
+              if (grid.hanging_node_constraints.is_constrained(i))
+                cell_constrained[j] = 1;
+            }
+      }
+    // The vectors are zero everywhere: no region yet.
+    nodal_fields = {&mass,
+                    &momentum,
+                    &force,
+                    &viscous_diagonal,
+                    &velocity_old,
+                    &velocity_new,
+                    &velocity_stress};
+    occupied.clear();
+    active.clear();
+    n_active_owned = 0;
+    dof_marks.assign(mass.locally_owned_size() +
+                       mass.get_partitioner()->n_ghost_indices(),
+                     0);
+    mark_value = 1; // no entry marked
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::update_active_region(
+    const std::vector<unsigned int> &node_cells)
+  {
+    for (Vector *field : nodal_fields)
+      for (const unsigned int i : active)
+        field->local_element(i) = 0;
+    active.clear();
+    ++mark_value;
+    occupied = points.occupied_cells();
+    add_active_dofs(node_cells.empty() ? occupied : node_cells);
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::extend_active_region()
+  {
+    occupied = points.occupied_cells();
+    add_active_dofs(occupied);
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::add_active_dofs(const std::vector<unsigned int> &node_cells)
+  {
+    const unsigned int n_local = dof_marks.size();
+    if (gimp != nullptr) // every entry
+      {
+        active.resize(n_local);
+        for (unsigned int i = 0; i < n_local; ++i)
+          active[i] = i;
+        n_active_owned = mass.locally_owned_size();
+        return;
+      }
+    const auto &partitioner = *mass.get_partitioner();
+    const auto  add         = [&](const unsigned int i) {
+      if (dof_marks[i] != mark_value)
+        {
+          dof_marks[i] = mark_value;
+          active.push_back(i);
+        }
+    };
+    // Owned entries that other ranks hold as ghosts: their points' P2G
+    // arrives there through compress().
+    for (const auto &[begin, end] : partitioner.import_indices())
+      for (unsigned int i = begin; i < end; ++i)
+        add(i);
+    for (const unsigned int c : node_cells)
+      {
+        if (!cells.owned[c])
+          continue;
+        for (const unsigned int i : cell_dofs[c])
+          add(i);
+        if (!cell_constrained[c])
+          continue;
+        // P2G condenses a hanging node's share onto its masters.
+        for (const unsigned int i : cell_dofs[c])
+          if (const auto *entries =
+                grid.hanging_node_constraints.get_constraint_entries(
+                  partitioner.local_to_global(i)))
+            for (const auto &entry : *entries)
+              if (partitioner.in_local_range(entry.first) ||
+                  partitioner.is_ghost_entry(entry.first))
+                add(partitioner.global_to_local(entry.first));
+      }
+    // The owned entries first; the order within does not matter (every
+    // loop over them is entry by entry), and a sort would cost more than
+    // the rest of this function at 10^6 points.
+    const unsigned int n_owned = mass.locally_owned_size();
+    n_active_owned             = std::partition(active.begin(),
+                                    active.end(),
+                                    [n_owned](const unsigned int i) {
+                                      return i < n_owned;
+                                    }) -
+                     active.begin();
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::particle_to_grid(const bool forces,
+                                     const bool collect_time_step_sums)
+  {
+    PhaseTimer phase(timer, "P2G");
+    const bool collect = collect_time_step_sums && time_step_sums != nullptr;
+    using Props        = ParticleProperties<dim>;
+    const unsigned int n_dofs = grid.fe.n_dofs_per_cell();
+
+    viscous_floor =
+      forces && internal_force == InternalForce::deviatoric && viscosity > 0;
+    // Zero outside the region already; a ghost entry may hold an owner's
+    // value (update_ghost_values), which compress would add again.
+    for (Vector *field : {&mass, &momentum, &force, &viscous_diagonal})
+      {
+        if (field == &viscous_diagonal && !viscous_floor)
+          continue;
+        for (const unsigned int i : active)
+          field->local_element(i) = 0;
+        field->zero_out_ghost_values();
+      }
+    const bool stress_force = forces && internal_force != InternalForce::none;
+
+    std::vector<types::global_dof_index> dof_indices(n_dofs);
+    dealii::Vector<double> local_mass(n_dofs), local_momentum(n_dofs),
+      local_force(n_dofs), local_diagonal(n_dofs);
+    Q1Shape<dim> shape;
+
+    for (const unsigned int c : occupied)
+      {
+        const auto &cell      = cells.cells[c];
+        const auto &ld        = cell_dofs[c];
+        const auto  inverse_h = inverse_extents(c);
+        std::array<std::array<double, n_vertices>, dim> u_cell{};
+        if (moving_mesh_started)
+          u_cell = cell_values(displacement, ld);
+
+        std::array<double, n_vertices>                  m{}, c_visc{};
+        std::array<std::array<double, n_vertices>, dim> p{}, f{};
+        for (const auto &particle : points.handler.particles_in_cell(cell))
+          {
+            const double    *props     = particle.get_properties().data();
+            const Point<dim> reference = particle.get_reference_location();
+            shape.evaluate(reference, inverse_h);
+            if (moving_mesh_started)
+              map_gradients_to_deformed_cell<dim, n_vertices>(shape.gradient,
+                                                              u_cell);
+            const double m_p = props[Props::mass];
+            const double V_p = props[Props::volume];
+            if (collect) // the critical time step's sums, in the same pass
+              time_step_sums->add_point(c,
+                                        m_p,
+                                        V_p,
+                                        reference,
+                                        &props[Props::stress]);
+            // sigma (its deviator for iMPM) as a plain matrix: the internal
+            // force is -V_p sigma grad N (eq. 7 of seed 2, eq. 14 of seed 1).
+            double sigma[dim][dim] = {};
+            if (stress_force)
+              {
+                SymmetricTensor<2, dim> s =
+                  read_symmetric_tensor<dim>(&props[Props::stress]);
+                if (internal_force == InternalForce::deviatoric)
+                  s = deviator(s);
+                for (unsigned int a = 0; a < dim; ++a)
+                  for (unsigned int b = 0; b < dim; ++b)
+                    sigma[a][b] = s[a][b];
+              }
+            if (gimp != nullptr)
+              {
+                // GIMP: straight into the nodal vectors (no hanging nodes).
+                evaluate_gimp(c, particle);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int a = 0; a < dim; ++a)
+                    {
+                      const auto   i  = gimp_weights.dofs[k][a];
+                      const double mN = m_p * gimp_weights.value[k];
+                      mass(i) += mN;
+                      momentum(i) += mN * props[Props::velocity + a];
+                      if (!forces)
+                        continue;
+                      double div = 0;
+                      for (unsigned int b = 0; b < dim; ++b)
+                        div += sigma[a][b] * gimp_weights.gradient[k][b];
+                      force(i) += mN * gravity[a] - V_p * div; // eq. 14-15
+                      if (viscous_floor)
+                        {
+                          double g2 = 0;
+                          for (unsigned int b = 0; b < dim; ++b)
+                            g2 += gimp_weights.gradient[k][b] *
+                                  gimp_weights.gradient[k][b];
+                          viscous_diagonal(i) += 2 * viscosity * V_p * g2;
+                        }
+                    }
+                continue;
+              }
+            // The vertex loops are innermost: contiguous, they vectorize.
+            std::array<double, n_vertices> mN;
+            for (unsigned int v = 0; v < n_vertices; ++v)
+              {
+                mN[v] = m_p * shape.value[v];
+                m[v] += mN[v];
+              }
+            for (unsigned int a = 0; a < dim; ++a)
+              for (unsigned int v = 0; v < n_vertices; ++v)
+                p[a][v] += mN[v] * props[Props::velocity + a];
+            if (forces) // eq. 8 and eq. 7: m N g - V sigma grad N
+              for (unsigned int a = 0; a < dim; ++a)
+                {
+                  std::array<double, dim> V_sigma;
+                  for (unsigned int b = 0; b < dim; ++b)
+                    V_sigma[b] = V_p * sigma[a][b];
+                  for (unsigned int v = 0; v < n_vertices; ++v)
+                    {
+                      double div = 0;
+                      for (unsigned int b = 0; b < dim; ++b)
+                        div += V_sigma[b] * shape.gradient[b][v];
+                      f[a][v] += mN[v] * gravity[a] - div;
+                    }
+                }
+            if (viscous_floor)
+              for (unsigned int v = 0; v < n_vertices; ++v)
+                {
+                  double g2 = 0;
+                  for (unsigned int b = 0; b < dim; ++b)
+                    g2 += shape.gradient[b][v] * shape.gradient[b][v];
+                  c_visc[v] += 2 * viscosity * V_p * g2;
+                }
+          }
+        if (gimp != nullptr)
+          continue;
+        if (!cell_constrained[c])
+          {
+            for (unsigned int v = 0; v < n_vertices; ++v)
+              for (unsigned int a = 0; a < dim; ++a)
+                {
+                  const unsigned int i = ld[v * dim + a];
+                  mass.local_element(i) += m[v];
+                  momentum.local_element(i) += p[a][v];
+                  force.local_element(i) += f[a][v];
+                  if (viscous_floor)
+                    viscous_diagonal.local_element(i) += c_visc[v];
+                }
+            continue;
+          }
+        // Hanging nodes: condensed onto their masters.
+        for (unsigned int v = 0; v < n_vertices; ++v)
+          for (unsigned int a = 0; a < dim; ++a)
+            {
+              const unsigned int i = grid.local_dof[v][a];
+              local_mass[i]        = m[v];
+              local_momentum[i]    = p[a][v];
+              local_force[i]       = f[a][v];
+              local_diagonal[i]    = c_visc[v];
+            }
+        grid.dof_cell(cells.cells[c])->get_dof_indices(dof_indices);
+        grid.hanging_node_constraints.distribute_local_to_global(local_mass,
+                                                                 dof_indices,
+                                                                 mass);
+        grid.hanging_node_constraints.distribute_local_to_global(local_momentum,
+                                                                 dof_indices,
+                                                                 momentum);
+        if (forces)
+          grid.hanging_node_constraints.distribute_local_to_global(local_force,
+                                                                   dof_indices,
+                                                                   force);
+        if (viscous_floor)
+          grid.hanging_node_constraints.distribute_local_to_global(
+            local_diagonal,
+            dof_indices,
+            viscous_diagonal);
+      }
+    mass.compress(VectorOperation::add);
+    momentum.compress(VectorOperation::add);
+    force.compress(VectorOperation::add);
+    if (viscous_floor)
+      viscous_diagonal.compress(VectorOperation::add);
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::update_grid(const double dt, const double time)
+  {
+    PhaseTimer   phase(timer, "grid update");
+    unsigned int n_bad = 0;
+    // Outside the region every entry is zero, velocities included.
+    for (unsigned int a = 0; a < n_active_owned; ++a)
+      {
+        const unsigned int k = active[a];
+        const double       m = mass.local_element(k);
+        if (m > 0) // nodes without mass are skipped, not divided by
+          {
+            const double v_old            = momentum.local_element(k) / m;
+            velocity_old.local_element(k) = v_old;
+            // A node with little mass cannot take an explicit viscous force:
+            // its mass is floored at 4 dt C_ii (C the viscous damping
+            // matrix). Explicit stability needs dt (row sum of |C|) / m <= 2,
+            // and a row sum reaches about 8 C_ii in 3D when the points lie
+            // near the node's far side.
+            const double m_update =
+              viscous_floor
+                ? std::max(m, 4 * dt * viscous_diagonal.local_element(k))
+                : m;
+            velocity_new.local_element(k) =
+              v_old + dt * force.local_element(k) / m_update;
+            if (!std::isfinite(velocity_new.local_element(k)))
+              ++n_bad;
+          }
+        else
+          {
+            velocity_old.local_element(k) = 0;
+            velocity_new.local_element(k) = 0;
+          }
+      }
+    n_bad = Utilities::MPI::sum(n_bad, grid.communicator);
+    if (n_bad > 0)
+      {
+        std::ostringstream message;
+        message
+          << n_bad
+          << " nodal velocity values are not finite in the grid update at time "
+          << time << " (dt = " << dt
+          << "); the time step is probably above the critical one.";
+        throw RunFailure(message.str());
+      }
+    velocity_old.zero_out_ghost_values();
+    velocity_new.zero_out_ghost_values();
+    grid.local_hanging_node_constraints.distribute(velocity_old);
+    grid.local_velocity_constraints.distribute(velocity_new);
+    velocity_old.update_ghost_values();
+    velocity_new.update_ghost_values();
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::grid_to_particles(const double dt,
+                                      const bool   with_stress,
+                                      const bool   locate)
+  {
+    // USL's stress update is timed with the G2P pass it is part of.
+    PhaseTimer phase(timer, "G2P");
+    using Props = ParticleProperties<dim>;
+    Q1Shape<dim>    shape;
+    InvertedVolumes inverted;
+    if (locate)
+      leaving.clear();
+    std::array<bool, 2 * dim> wall;
+    for (unsigned int f = 0; f < 2 * dim; ++f)
+      wall[f] = grid.boundary_types[f] != BoundaryType::free &&
+                grid.boundary_types[f] != BoundaryType::open;
+
+    for (const unsigned int c : occupied)
+      {
+        const auto &cell      = cells.cells[c];
+        const auto &ld        = cell_dofs[c];
+        const auto  inverse_h = inverse_extents(c);
+        const auto  v_new     = cell_values(velocity_new, ld);
+        auto        dv        = cell_values(velocity_old, ld);
+        for (unsigned int a = 0; a < dim; ++a)
+          for (unsigned int v = 0; v < n_vertices; ++v)
+            dv[a][v] = v_new[a][v] - dv[a][v];
+
+        const auto range = points.handler.particles_in_cell(cell);
+        for (auto it = range.begin(); it != range.end(); ++it)
+          {
+            auto          &particle = *it;
+            double        *props    = particle.get_properties().data();
+            Tensor<1, dim> increment, grid_velocity;
+            Tensor<2, dim> velocity_gradient;
+            if (gimp != nullptr)
+              {
+                evaluate_gimp(c, particle);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int a = 0; a < dim; ++a)
+                    {
+                      const auto   i = gimp_weights.dofs[k][a];
+                      const double v = velocity_new(i);
+                      grid_velocity[a] += gimp_weights.value[k] * v;
+                      increment[a] +=
+                        gimp_weights.value[k] * (v - velocity_old(i));
+                      if (with_stress)
+                        for (unsigned int b = 0; b < dim; ++b)
+                          velocity_gradient[a][b] +=
+                            v * gimp_weights.gradient[k][b];
+                    }
+              }
+            else
+              {
+                shape.evaluate(particle.get_reference_location(), inverse_h);
+                for (unsigned int a = 0; a < dim; ++a)
+                  for (unsigned int v = 0; v < n_vertices; ++v)
+                    {
+                      increment[a] += shape.value[v] * dv[a][v];
+                      grid_velocity[a] += shape.value[v] * v_new[a][v];
+                    }
+                if (with_stress)
+                  for (unsigned int a = 0; a < dim; ++a)
+                    for (unsigned int b = 0; b < dim; ++b)
+                      for (unsigned int v = 0; v < n_vertices; ++v)
+                        velocity_gradient[a][b] +=
+                          v_new[a][v] * shape.gradient[b][v];
+              }
+            // USL: the stress from the new grid velocity with the shape
+            // functions N^n of the step's start, before the point moves.
+            if (with_stress)
+              update_particle_stress(props,
+                                     velocity_gradient,
+                                     dt,
+                                     particle.get_id(),
+                                     inverted);
+            // FLIP velocity and position in the new grid velocity (seed 1
+            // eq. 16-17; seed 2 eq. 9).
+            for (unsigned int a = 0; a < dim; ++a)
+              props[Props::velocity + a] += increment[a];
+            // A wall with a velocity condition is not crossed: a point
+            // near it may still step past it by a little, with GIMP (whose
+            // weights reach past the wall nodes) or a large CFL number.
+            Point<dim> x = particle.get_location() + dt * grid_velocity;
+            for (unsigned int d = 0; d < dim; ++d)
+              {
+                if (wall[2 * d] && x[d] < grid.lower_corner[d])
+                  x[d] = grid.lower_corner[d];
+                if (wall[2 * d + 1] && x[d] > grid.upper_corner[d])
+                  x[d] = grid.upper_corner[d];
+              }
+            particle.set_location(x);
+            if (locate &&
+                !MaterialPoints<dim>::locate_in_cell(particle,
+                                                     cells.lower[c],
+                                                     cells.extents[c]))
+              leaving.push_back(it);
+          }
+      }
+    if (with_stress)
+      check_volumes(inverted, dt);
+  }
+
+  template <int dim>
+  inline void
+  ExplicitMPM<dim>::update_particle_stress(
+    double                     *props,
+    const Tensor<2, dim>       &velocity_gradient,
+    const double                dt,
+    const types::particle_index id,
+    InvertedVolumes            &inverted) const
+  {
+    using Props                         = ParticleProperties<dim>;
+    constexpr unsigned int n_components = Props::n_tensor_components;
+    // The strain increment dt sym(L) in the stored (unrolled) order:
+    // diagonal first, then xy, xz, yz.
+    double       de[n_components];
+    double       trace_de = 0;
+    unsigned int k        = 0;
+    for (unsigned int a = 0; a < dim; ++a, ++k)
+      {
+        de[k] = dt * velocity_gradient[a][a];
+        trace_de += de[k];
+      }
+    for (unsigned int a = 0; a < dim; ++a)
+      for (unsigned int b = a + 1; b < dim; ++b, ++k)
+        de[k] =
+          dt * (0.5 * (velocity_gradient[a][b] + velocity_gradient[b][a]));
+
+    double *stress = props + Props::stress;
+    props[Props::volume] *= 1. + trace_de;
+    if (fluid == nullptr)
+      {
+        // Rate form of the linear elastic stress (seed 2 eq. 27-28):
+        // d sigma = lambda tr(d eps) I + 2 mu d eps.
+        for (unsigned int i = 0; i < n_components; ++i)
+          stress[i] += (i < dim ? material.lambda * trace_de : 0.) +
+                       2 * material.mu * de[i];
+      }
+    else
+      {
+        // WCMPM: the pressure of the equation of state at the particle
+        // density (seed 1 eq. 19-20), the viscous stress from the strain
+        // rate (eq. 24).
+        SymmetricTensor<2, dim> sigma;
+        if (fluid->viscosity > 0)
+          sigma = fluid->deviatoric_stress(symmetrize(velocity_gradient));
+        const double p =
+          fluid->pressure(props[Props::mass] / props[Props::volume]);
+        for (unsigned int a = 0; a < dim; ++a)
+          sigma[a][a] -= p;
+        write_symmetric_tensor(sigma, stress);
+      }
+    if (!(props[Props::volume] > 0) || !std::isfinite(props[Props::volume]))
+      if (inverted.n++ == 0)
+        inverted.first = id;
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::check_volumes(const InvertedVolumes &inverted,
+                                  const double           dt) const
+  {
+    const unsigned int n_inverted =
+      Utilities::MPI::sum(inverted.n, grid.communicator);
+    if (n_inverted == 0)
+      return;
+    const auto ids =
+      Utilities::MPI::all_gather(grid.communicator,
+                                 std::make_pair(inverted.n, inverted.first));
+    std::ostringstream message;
+    message
+      << "the volume of " << n_inverted
+      << " material point(s) is no longer positive and finite (first: id ";
+    for (const auto &[n, id] : ids)
+      if (n > 0)
+        {
+          message << id;
+          break;
+        }
+    message << ") after a step of dt = " << dt
+            << ": the step is unstable; lower the CFL number or use Scheme "
+               "= MUSL.";
+    throw RunFailure(message.str());
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::update_stress(const Vector &grid_velocity,
+                                  const double  dt,
+                                  const bool    locate)
+  {
+    PhaseTimer      phase(timer, "stress update");
+    Q1Shape<dim>    shape;
+    InvertedVolumes inverted;
+    if (locate)
+      leaving.clear();
+
+    for (const unsigned int c : occupied)
+      {
+        const auto &cell      = cells.cells[c];
+        const auto &ld        = cell_dofs[c];
+        const auto  inverse_h = inverse_extents(c);
+        std::array<std::array<double, n_vertices>, dim> u_cell{};
+        if (moving_mesh_started)
+          u_cell = cell_values(displacement, ld);
+        const auto v_grid = cell_values(grid_velocity, ld);
+
+        const auto range = points.handler.particles_in_cell(cell);
+        for (auto it = range.begin(); it != range.end(); ++it)
+          {
+            auto          &particle = *it;
+            Tensor<2, dim> velocity_gradient;
+            if (gimp != nullptr)
+              {
+                evaluate_gimp(c, particle);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int a = 0; a < dim; ++a)
+                    for (unsigned int b = 0; b < dim; ++b)
+                      velocity_gradient[a][b] +=
+                        grid_velocity(gimp_weights.dofs[k][a]) *
+                        gimp_weights.gradient[k][b];
+              }
+            else
+              {
+                // The reference location is that of the step's start (the
+                // sort comes last), so these are the shape functions N^n.
+                shape.evaluate(particle.get_reference_location(), inverse_h);
+                if (moving_mesh_started)
+                  map_gradients_to_deformed_cell<dim, n_vertices>(
+                    shape.gradient,
+                    u_cell);
+                for (unsigned int a = 0; a < dim; ++a)
+                  for (unsigned int b = 0; b < dim; ++b)
+                    for (unsigned int v = 0; v < n_vertices; ++v)
+                      velocity_gradient[a][b] +=
+                        v_grid[a][v] * shape.gradient[b][v];
+              }
+            update_particle_stress(particle.get_properties().data(),
+                                   velocity_gradient,
+                                   dt,
+                                   particle.get_id(),
+                                   inverted);
+            if (locate &&
+                !MaterialPoints<dim>::locate_in_cell(particle,
+                                                     cells.lower[c],
+                                                     cells.extents[c]))
+              leaving.push_back(it);
+          }
+      }
+    check_volumes(inverted, dt);
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::grid_velocity_from_momentum()
+  {
+    PhaseTimer phase(timer, "grid update");
+    for (unsigned int a = 0; a < n_active_owned; ++a)
+      {
+        const unsigned int k = active[a];
+        const double       m = mass.local_element(k);
+        velocity_stress.local_element(k) =
+          m > 0 ? momentum.local_element(k) / m : 0.;
+      }
+    velocity_stress.zero_out_ghost_values();
+    grid.local_velocity_constraints.distribute(velocity_stress);
+    velocity_stress.update_ghost_values();
+  }
+
+  template <int dim>
+  double
+  ExplicitMPM<dim>::step(const StressUpdateScheme       scheme,
+                         const std::function<double()> &choose_time_step,
+                         const double                   time)
+  {
+    if (time_step_sums != nullptr)
+      time_step_sums->begin_sums(grid.get_triangulation(),
+                                 material,
+                                 time_step_sums->formula);
+    // After the first P2G, which collects the formula's sums: dt, Delta t^n
+    // of eq. 10 for the velocities, and Delta t^{n-1/2} for USF's stress,
+    // which takes the particles from t^{n-1} to t^n.
+    update_active_region();
+    double     dt = 0, dt_velocity = 0, dt_previous = 0;
+    const auto choose = [&]() {
+      dt          = choose_time_step();
+      dt_velocity = previous_dt > 0 ? 0.5 * (previous_dt + dt) : dt;
+      dt_previous = previous_dt > 0 ? previous_dt : dt;
+    };
+    switch (scheme)
+      {
+        case StressUpdateScheme::moving_mesh:
+          step_moving_mesh(choose, dt, dt_velocity, time);
+          previous_dt = dt;
+          return dt; // the points keep their cells: no sort
+        case StressUpdateScheme::USF:
+          particle_to_grid(/*forces=*/false, /*collect=*/true);
+          choose();
+          grid_velocity_from_momentum();
+          update_stress(velocity_stress, dt_previous);
+          particle_to_grid(/*forces=*/true);
+          update_grid(dt_velocity, time);
+          grid_to_particles(dt, /*with_stress=*/false, /*locate=*/true);
+          break;
+        case StressUpdateScheme::USL:
+          particle_to_grid(/*forces=*/true, /*collect=*/true);
+          choose();
+          update_grid(dt_velocity, time);
+          // G2P and the stress from the new grid velocity in one pass.
+          grid_to_particles(dt, /*with_stress=*/true, /*locate=*/true);
+          break;
+        case StressUpdateScheme::MUSL:
+          particle_to_grid(/*forces=*/true, /*collect=*/true);
+          choose();
+          update_grid(dt_velocity, time);
+          grid_to_particles(dt);
+          // Remap the updated particle momentum with the same N^n (eq. 48).
+          particle_to_grid(/*forces=*/false);
+          grid_velocity_from_momentum();
+          update_stress(velocity_stress, dt, /*locate=*/true);
+          break;
+      }
+    previous_dt = dt;
+    // The last pass located the points that stayed in their cells.
+    PhaseTimer phase(timer, "sort");
+    points.relocate(grid, cells, time + dt, leaving);
+    return dt;
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::step_moving_mesh(const std::function<void()> &choose,
+                                     const double                &dt,
+                                     const double                &dt_velocity,
+                                     const double                 time)
+  {
+    using Props                       = ParticleProperties<dim>;
+    constexpr unsigned int n_vertices = Q1Shape<dim>::n;
+    if (!moving_mesh_started)
+      {
+        // The nodal velocity v^{-1/2} from the particles, once; from then on
+        // the grid carries its own velocity and displacement.
+        particle_to_grid(/*forces=*/false);
+        update_grid(0., time);
+        mesh_velocity.reinit(velocity_new);
+        mesh_velocity       = velocity_new;
+        displacement        = 0;
+        moving_mesh_started = true;
+      }
+    Vector &velocity = mesh_velocity; // v^{n-1/2}, becomes v^{n+1/2}
+    // Mass and forces in the moved cells, and the formula's sums.
+    particle_to_grid(/*forces=*/true, /*collect=*/true);
+    choose();
+    unsigned int n_bad = 0;
+    for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
+      {
+        const double m = mass.local_element(k);
+        velocity.local_element(k) =
+          m > 0 ? velocity.local_element(k) +
+                    dt_velocity * force.local_element(k) / m
+                : 0.; // eq. 10
+        if (!std::isfinite(velocity.local_element(k)))
+          ++n_bad;
+      }
+    if (Utilities::MPI::sum(n_bad, grid.communicator) > 0)
+      throw RunFailure("nodal velocities are not finite in the moving-mesh "
+                       "grid update at time " +
+                       Utilities::to_string(time) +
+                       " (dt = " + Utilities::to_string(dt) +
+                       "); the time step is above the critical one.");
+    velocity.zero_out_ghost_values();
+    grid.local_velocity_constraints.distribute(velocity);
+    velocity.update_ghost_values();
+
+    // Stress from v^{n+1/2} in the configuration of t^n (eq. 27-28), then
+    // the mesh moves: u^{n+1} = u^n + dt v^{n+1/2} (eq. 9).
+    update_stress(mesh_velocity, dt);
+    displacement.zero_out_ghost_values();
+    displacement.add(dt, mesh_velocity);
+    displacement.update_ghost_values();
+
+    // The points ride on the mesh: x_p = X_p + sum N u, v_p = sum N v.
+    Q1Shape<dim> shape;
+    for (const unsigned int c : occupied)
+      {
+        const auto &cell      = cells.cells[c];
+        const auto  u         = cell_values(displacement, cell_dofs[c]);
+        const auto  v         = cell_values(mesh_velocity, cell_dofs[c]);
+        const auto  inverse_h = inverse_extents(c);
+        for (auto &particle : points.handler.particles_in_cell(cell))
+          {
+            ArrayView<double> props = particle.get_properties();
+            shape.evaluate(particle.get_reference_location(), inverse_h);
+            Point<dim> x;
+            for (unsigned int c = 0; c < dim; ++c)
+              {
+                x[c]                       = props[Props::initial_position + c];
+                props[Props::velocity + c] = 0;
+              }
+            for (unsigned int w = 0; w < n_vertices; ++w)
+              for (unsigned int c = 0; c < dim; ++c)
+                {
+                  x[c] += shape.value[w] * u[c][w];
+                  props[Props::velocity + c] += shape.value[w] * v[c][w];
+                }
+            particle.set_location(x);
+          }
+      }
+  }
+
+  template class ExplicitMPM<1>;
+  template class ExplicitMPM<2>;
+  template class ExplicitMPM<3>;
+} // namespace impm

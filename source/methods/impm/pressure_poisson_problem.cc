@@ -1,0 +1,395 @@
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/timer.h>
+
+#include <deal.II/lac/solver_cg.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/trilinos_sparsity_pattern.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/core/phase_timer.h>
+#include <impm/methods/impm/pressure_poisson_problem.h>
+
+#include <algorithm>
+#include <optional>
+#include <sstream>
+
+namespace impm
+{
+  namespace
+  {
+    // Sums the values of repeated columns (the diagonal and the siblings
+    // of hanging faces appear more than once).
+    void
+    merge_duplicates(std::vector<types::global_dof_index> &columns,
+                     std::vector<double>                  &values)
+    {
+      std::vector<std::pair<types::global_dof_index, double>> entries;
+      for (unsigned int i = 0; i < columns.size(); ++i)
+        entries.emplace_back(columns[i], values[i]);
+      std::sort(entries.begin(),
+                entries.end(),
+                [](const auto &a, const auto &b) {
+                  return a.first < b.first;
+                });
+      columns.clear();
+      values.clear();
+      for (const auto &[column, value] : entries)
+        if (!columns.empty() && columns.back() == column)
+          values.back() += value;
+        else
+          {
+            columns.push_back(column);
+            values.push_back(value);
+          }
+    }
+  } // namespace
+
+  template <int dim>
+  bool
+  PressurePoissonProblem<dim>::hanging_face_is_fluid(
+    const CellTable<dim>                &table,
+    const typename CellTable<dim>::Face &face,
+    const unsigned int                   cell) const
+  {
+    if (face.group_end == face.group_begin || face.neighbor < 0)
+      return false;
+    const unsigned int coarse = face.relation == 2 ? cell : face.neighbor;
+    if (global_index[coarse] < 0)
+      return false;
+    for (unsigned int g = face.group_begin; g < face.group_end; ++g)
+      if (global_index[table.group_cells[g]] < 0)
+        return false;
+    return true;
+  }
+
+  template <int dim>
+  void
+  PressurePoissonProblem<dim>::declare_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Pressure solver");
+    prm.declare_entry("Relative tolerance",
+                      "1e-8",
+                      Patterns::Double(0, 1),
+                      "CG stops when the residual of the pressure Poisson "
+                      "problem falls below this fraction of the norm of its "
+                      "right-hand side; in (0, 1).");
+    prm.declare_entry("Maximum iterations",
+                      "1000",
+                      Patterns::Integer(1),
+                      "CG iterations allowed per solve; a solve that does "
+                      "not converge within them fails the run (exit 2).");
+    prm.declare_entry("Preconditioner",
+                      "AMG",
+                      Patterns::Selection("AMG|Jacobi"),
+                      "AMG: Trilinos ML algebraic multigrid; Jacobi: the "
+                      "diagonal (for comparison).");
+    prm.declare_entry("Reuse preconditioner",
+                      "true",
+                      Patterns::Bool(),
+                      "Keep the AMG hierarchy from one step to the next "
+                      "while the set of fluid cells does not change.");
+    prm.leave_subsection();
+  }
+
+  template <int dim>
+  void
+  PressurePoissonProblem<dim>::parse_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Pressure solver");
+    relative_tolerance   = prm.get_double("Relative tolerance");
+    maximum_iterations   = prm.get_integer("Maximum iterations");
+    use_amg              = prm.get("Preconditioner") == "AMG";
+    reuse_preconditioner = prm.get_bool("Reuse preconditioner");
+    prm.leave_subsection();
+    if (!(relative_tolerance > 0 && relative_tolerance < 1))
+      throw InputError("Pressure solver/Relative tolerance = " +
+                       Utilities::to_string(relative_tolerance) +
+                       " is not allowed: it must lie in (0, 1).");
+  }
+
+  template <int dim>
+  void
+  PressurePoissonProblem<dim>::throw_not_converged(const int          n_cells,
+                                                   const unsigned int steps,
+                                                   const double       residual,
+                                                   const double tolerance) const
+  {
+    std::ostringstream message;
+    message << "the pressure Poisson problem (" << n_cells
+            << " fluid cells) did not converge: CG reached " << steps
+            << " iterations (Pressure solver/Maximum iterations = "
+            << maximum_iterations << ") with the residual " << residual
+            << " above the tolerance " << tolerance
+            << "; raise the iterations or lower the time step.";
+    throw RunFailure(message.str());
+  }
+
+  template <int dim>
+  unsigned int
+  PressurePoissonProblem<dim>::solve(const CellTable<dim>      &table,
+                                     const LevelSet<dim>       &level_set,
+                                     const std::vector<double> &laplacian)
+  {
+    const MPI_Comm            comm = table.communicator;
+    const unsigned int        n    = table.n_cells();
+    Timer                     timer;
+    std::optional<PhaseTimer> phase;
+    phase.emplace(timer_output, "assembly");
+
+    // Number the fluid cells: owned ones contiguously per rank.
+    global_index.assign(n, -1);
+    int n_local = 0;
+    for (const unsigned int c : level_set.owned_region)
+      if (level_set.type[c] == CellType::fluid)
+        global_index[c] = n_local++;
+    int offset = 0;
+    MPI_Exscan(&n_local, &offset, 1, MPI_INT, MPI_SUM, comm);
+    if (Utilities::MPI::this_mpi_process(comm) == 0)
+      offset = 0;
+    for (const unsigned int c : level_set.owned_region)
+      if (global_index[c] >= 0)
+        global_index[c] += offset;
+    table.exchange_to_ghosts(global_index);
+    const int n_global = Utilities::MPI::sum(n_local, comm);
+
+    pressure.resize(n);
+    std::vector<double> old_pressure = pressure;
+    std::fill(pressure.begin(), pressure.end(), 0.);
+    if (n_global == 0)
+      {
+        last_iterations = 0;
+        return 0;
+      }
+
+    const bool same_cells =
+      !Utilities::MPI::logical_or(global_index != previous_global_index,
+                                  comm) &&
+      matrix.m() == static_cast<unsigned int>(n_global) &&
+      table.generation == previous_generation;
+    previous_generation = table.generation;
+    if (!same_cells)
+      {
+        owned_rows = IndexSet(n_global);
+        owned_rows.add_range(offset, offset + n_local);
+        owned_rows.compress();
+        TrilinosWrappers::SparsityPattern sparsity(owned_rows,
+                                                   owned_rows,
+                                                   comm);
+        for (const unsigned int c : level_set.owned_region)
+          if (global_index[c] >= 0)
+            {
+              sparsity.add(global_index[c], global_index[c]);
+              for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+                {
+                  if (f->neighbor >= 0 && global_index[f->neighbor] >= 0)
+                    sparsity.add(global_index[c], global_index[f->neighbor]);
+                  for (unsigned int g = f->group_begin; g < f->group_end; ++g)
+                    if (global_index[table.group_cells[g]] >= 0)
+                      sparsity.add(global_index[c],
+                                   global_index[table.group_cells[g]]);
+                }
+            }
+        sparsity.compress();
+        matrix.reinit(sparsity);
+        solution.reinit(owned_rows, comm);
+        rhs.reinit(owned_rows, comm);
+      }
+    previous_global_index = global_index;
+
+    // Rows: two-point fluxes, ghost-fluid Dirichlet terms (eq. 40-41).
+    matrix = 0;
+    std::vector<types::global_dof_index> columns;
+    std::vector<double>                  values;
+    for (const unsigned int c : level_set.owned_region)
+      {
+        const int row = global_index[c];
+        if (row < 0)
+          continue;
+        columns.assign(1, row);
+        values.assign(1, 0.);
+        double volume = 1;
+        for (unsigned int d = 0; d < dim; ++d)
+          volume *= table.extents[c][d];
+        double b = -volume * laplacian[c];
+        for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+          {
+            const double T = f->area / f->distance;
+            if (f->neighbor < 0)
+              {
+                if (air_behind(f->boundary_id)) // the surface on the face
+                  {
+                    values[0] += T / 0.5;
+                    b += T / 0.5 * surface_pressure_at(c, -1, 0.5);
+                  }
+                continue; // solid wall: no flux
+              }
+            if (hanging_face_is_fluid(table, *f, c))
+              {
+                // The consistent flux of a hanging face: T_C (p_C - mean of
+                // the fine p)^2 in the energy, T_C = A_C / d, so that linear
+                // pressures see no spurious tangential flux.
+                const unsigned int n_fine = f->group_end - f->group_begin;
+                const double       T_C    = f->area * n_fine / f->distance;
+                const double       w      = 1. / n_fine;
+                if (f->relation == 2) // the coarse cell, once per face
+                  {
+                    if (static_cast<unsigned int>(f->neighbor) !=
+                        table.group_cells[f->group_begin])
+                      continue;
+                    values[0] += T_C;
+                    for (unsigned int g = f->group_begin; g < f->group_end; ++g)
+                      {
+                        columns.push_back(global_index[table.group_cells[g]]);
+                        values.push_back(-T_C * w);
+                      }
+                  }
+                else // a fine cell
+                  {
+                    columns.push_back(global_index[f->neighbor]);
+                    values.push_back(-T_C * w);
+                    for (unsigned int g = f->group_begin; g < f->group_end; ++g)
+                      {
+                        columns.push_back(global_index[table.group_cells[g]]);
+                        values.push_back(T_C * w * w);
+                      }
+                  }
+                continue;
+              }
+            const int column = global_index[f->neighbor];
+            if (column >= 0)
+              {
+                values[0] += T;
+                columns.push_back(column);
+                values.push_back(-T);
+              }
+            else
+              {
+                const double t =
+                  theta(level_set.phi[c], level_set.phi[f->neighbor]);
+                values[0] += T / t;
+                b += T / t * surface_pressure_at(c, f->neighbor, t);
+              }
+          }
+        merge_duplicates(columns, values);
+        matrix.set(row, columns.size(), columns.data(), values.data());
+        rhs(row)      = b;
+        solution(row) = old_pressure.size() == n ? old_pressure[c] : 0.;
+      }
+    matrix.compress(VectorOperation::insert);
+    rhs.compress(VectorOperation::insert);
+    solution.compress(VectorOperation::insert);
+    assembly_time += timer.wall_time();
+    phase.reset();
+
+    timer.restart();
+    const auto set_up_preconditioner = [&]() {
+      Timer      setup_timer;
+      PhaseTimer setup_phase(timer_output, "AMG set-up");
+      if (use_amg)
+        {
+          auto amg = std::make_unique<TrilinosWrappers::PreconditionAMG>();
+          TrilinosWrappers::PreconditionAMG::AdditionalData data;
+          data.elliptic              = true;
+          data.higher_order_elements = false;
+          data.smoother_sweeps       = 2;
+          data.aggregation_threshold = 0.02;
+          amg->initialize(matrix, data);
+          preconditioner = std::move(amg);
+        }
+      else
+        {
+          auto jacobi =
+            std::make_unique<TrilinosWrappers::PreconditionJacobi>();
+          jacobi->initialize(matrix);
+          preconditioner = std::move(jacobi);
+        }
+      ++n_setups;
+      setup_time += setup_timer.wall_time();
+    };
+    // A kept hierarchy is only as good as the matrix it was built from:
+    // the ghost-fluid diagonal T / theta changes while the fluid cells stay
+    // the same (benchmarks/pressure_solve found CG failing after a few
+    // steps). So a reused hierarchy gets a budget of 2 x + 10 the
+    // iterations of its own first solve; past it, or when the budget is
+    // exceeded, it is rebuilt and the solve repeated.
+    bool reused =
+      same_cells && reuse_preconditioner && preconditioner && !rebuild_next;
+    if (!reused)
+      set_up_preconditioner();
+    rebuild_next = false;
+
+    const double rhs_norm   = rhs.l2_norm();
+    unsigned int iterations = 0;
+    const auto   cg_solve   = [&](const unsigned int limit) {
+      SolverControl                           control(limit,
+                            relative_tolerance * rhs_norm,
+                            /*log_history=*/false,
+                            /*log_result=*/false);
+      SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
+      cg.solve(matrix, solution, rhs, *preconditioner);
+      return control.last_step();
+    };
+    Timer cg_timer;
+    phase.emplace(timer_output, "CG");
+    if (rhs_norm > 0)
+      {
+        const TrilinosWrappers::MPI::Vector start = solution;
+        try
+          {
+            iterations =
+              cg_solve(reused ? std::min(maximum_iterations,
+                                         2 * iterations_after_setup + 10)
+                              : maximum_iterations);
+          }
+        catch (const SolverControl::NoConvergence &e)
+          {
+            if (!reused)
+              throw_not_converged(n_global,
+                                  e.last_step,
+                                  e.last_residual,
+                                  relative_tolerance * rhs_norm);
+            cg_time += cg_timer.wall_time();
+            phase.reset();
+            set_up_preconditioner();
+            phase.emplace(timer_output, "CG");
+            cg_timer.restart();
+            solution = start;
+            reused   = false;
+            try
+              {
+                iterations = cg_solve(maximum_iterations);
+              }
+            catch (const SolverControl::NoConvergence &e2)
+              {
+                throw_not_converged(n_global,
+                                    e2.last_step,
+                                    e2.last_residual,
+                                    relative_tolerance * rhs_norm);
+              }
+          }
+        if (!reused)
+          iterations_after_setup = iterations;
+        else if (iterations > 1.5 * iterations_after_setup + 5)
+          rebuild_next = true;
+      }
+    else
+      solution = 0;
+    cg_time += cg_timer.wall_time();
+    phase.reset();
+
+    for (const unsigned int c : level_set.owned_region)
+      if (global_index[c] >= 0)
+        pressure[c] = solution(global_index[c]);
+    table.exchange_to_ghosts(pressure);
+
+    last_iterations = iterations;
+    total_iterations += iterations;
+    total_fluid_cells += n_global;
+    ++n_solves;
+    return iterations;
+  }
+
+  template class PressurePoissonProblem<1>;
+  template class PressurePoissonProblem<2>;
+  template class PressurePoissonProblem<3>;
+} // namespace impm

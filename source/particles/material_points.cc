@@ -1,0 +1,512 @@
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/utilities.h>
+
+#include <deal.II/grid/grid_tools.h>
+#include <deal.II/grid/grid_tools_cache.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/particles/material_points.h>
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace impm
+{
+  template <int dim>
+  MaterialPoints<dim>::MaterialPoints()
+      : initial_velocity(dim)
+  {}
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::declare_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Material points");
+    prm.declare_entry(
+      "Particles per cell",
+      "2",
+      Patterns::Integer(1, 16),
+      "Material points per cell and direction for the regular seeding "
+      "(so Particles per cell^dim per cell), at reference positions "
+      "(i + 1/2) / Particles per cell.");
+    prm.declare_entry(
+      "Interpolation",
+      "MPM",
+      Patterns::Selection("MPM|GIMP"),
+      "Particle-grid interpolation: MPM = the standard point "
+      "(Dirac) characteristic function with Q1 shape functions; GIMP = "
+      "uGIMP (seed 1 eq. 8, 10), each point a box of half the initial "
+      "point spacing (Method = iMPM or WCMPM on a grid without Static "
+      "refinement: iGIMP and WCGIMP).");
+    prm.declare_entry(
+      "Particle file",
+      "",
+      Patterns::Anything(),
+      "Optional CSV file with a header x[,y[,z]] and one material point "
+      "per row. When set, Region is not used and a point's mass is "
+      "Density x cell volume / points in its cell. A relative name is "
+      "relative to the parameter file's folder.");
+    prm.enter_subsection("Region");
+    Functions::ParsedFunction<dim>::declare_parameters(prm, 1);
+    prm.set("Function expression", "1");
+    prm.leave_subsection();
+    prm.enter_subsection("Initial velocity");
+    Functions::ParsedFunction<dim>::declare_parameters(prm, dim);
+    prm.leave_subsection();
+    prm.leave_subsection();
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::parse_parameters(ParameterHandler  &prm,
+                                        const std::string &input_directory)
+  {
+    prm.enter_subsection("Material points");
+    particles_per_cell = prm.get_integer("Particles per cell");
+    gimp               = prm.get("Interpolation") == "GIMP";
+    particle_file      = prm.get("Particle file");
+    if (!particle_file.empty() && particle_file[0] != '/')
+      particle_file = input_directory + "/" + particle_file;
+    prm.enter_subsection("Region");
+    region_expression = prm.get("Function expression");
+    region.parse_parameters(prm);
+    prm.leave_subsection();
+    prm.enter_subsection("Initial velocity");
+    initial_velocity.parse_parameters(prm);
+    prm.leave_subsection();
+    prm.leave_subsection();
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::set_initial_properties(ArrayView<double> properties,
+                                              const Point<dim> &position,
+                                              const double      mass,
+                                              const double      density) const
+  {
+    std::fill(properties.begin(), properties.end(), 0.0);
+    properties[Props::mass]   = mass;
+    properties[Props::volume] = mass / density;
+    for (unsigned int d = 0; d < dim; ++d)
+      {
+        properties[Props::velocity + d] = initial_velocity.value(position, d);
+        properties[Props::initial_position + d] = position[d];
+      }
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::initialize(const BackgroundGrid<dim> &grid)
+  {
+    if (handler_initialized)
+      return;
+    handler_initialized = true;
+    handler.initialize(grid.get_triangulation(),
+                       grid.mapping,
+                       Props::n_properties);
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::seed(const BackgroundGrid<dim> &grid,
+                            const double               density)
+  {
+    initialize(grid);
+    handler.clear_particles(); // seeding again on a refined grid
+
+    if (particle_file.empty())
+      seed_regular(grid, density);
+    else
+      seed_from_file(grid, density);
+    handler.update_cached_numbers();
+
+    if (handler.n_global_particles() == 0)
+      throw InputError(
+        particle_file.empty()
+          ? "Material points/Region/Function expression = " +
+              region_expression +
+              " contains no material point: it is > 0.5 at none of the "
+              "regular seeding positions inside the Grid box."
+          : "Material points/Particle file = " + particle_file +
+              " has no point inside the Grid box.");
+  }
+
+  template <int dim>
+  unsigned long long
+  MaterialPoints<dim>::points_on_lower_ranks(const unsigned long long n_local,
+                                             const MPI_Comm communicator)
+  {
+    unsigned long long offset = 0;
+    MPI_Exscan(&n_local,
+               &offset,
+               1,
+               MPI_UNSIGNED_LONG_LONG,
+               MPI_SUM,
+               communicator);
+    // MPI leaves rank 0's result undefined.
+    return Utilities::MPI::this_mpi_process(communicator) == 0 ? 0 : offset;
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::seed_regular(const BackgroundGrid<dim> &grid,
+                                    const double               density)
+  {
+    const unsigned int n          = particles_per_cell;
+    const unsigned int n_per_cell = Utilities::pow(n, dim);
+
+    // Pass 1: the positions, so that ids can be numbered without gaps.
+    std::vector<
+      std::pair<typename Triangulation<dim>::active_cell_iterator, Point<dim>>>
+      seeds;
+    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+      if (cell->is_locally_owned())
+        for (unsigned int k = 0; k < n_per_cell; ++k)
+          {
+            Point<dim>   reference;
+            unsigned int rest = k;
+            for (unsigned int d = 0; d < dim; ++d, rest /= n)
+              reference[d] = (rest % n + 0.5) / n;
+            const Point<dim> position =
+              grid.mapping.transform_unit_to_real_cell(cell, reference);
+            if (region.value(position) > 0.5)
+              seeds.emplace_back(cell, reference);
+          }
+
+    unsigned long long offset =
+      points_on_lower_ranks(seeds.size(), grid.communicator);
+
+    std::vector<double> properties(Props::n_properties);
+    for (const auto &[cell, reference] : seeds)
+      {
+        const Point<dim> position =
+          grid.mapping.transform_unit_to_real_cell(cell, reference);
+        set_initial_properties(make_array_view(properties),
+                               position,
+                               density * cell->measure() / n_per_cell,
+                               density);
+        handler.insert_particle(position,
+                                reference,
+                                offset++,
+                                cell,
+                                make_array_view(properties));
+      }
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::seed_from_file(const BackgroundGrid<dim> &grid,
+                                      const double               density)
+  {
+    std::ifstream in(particle_file);
+    if (!in)
+      throw InputError("Material points/Particle file = " + particle_file +
+                       " cannot be read.");
+    std::string line;
+    std::getline(in, line);
+    const std::vector<std::string> header  = Utilities::split_string_list(line);
+    static const char             *names[] = {"x", "y", "z"};
+    bool                           header_ok = header.size() == dim;
+    for (unsigned int d = 0; header_ok && d < dim; ++d)
+      header_ok = header[d] == names[d];
+    if (!header_ok)
+      throw InputError(
+        "Material points/Particle file = " + particle_file + ": line 1 is <" +
+        line + ">; Dimension = " + std::to_string(dim) + " needs the header " +
+        (dim == 1 ? "x" : (dim == 2 ? "x,y" : "x,y,z")) + ".");
+    std::vector<Point<dim>> points;
+    unsigned int            line_number = 1;
+    while (std::getline(in, line))
+      {
+        ++line_number;
+        if (Utilities::trim(line).empty())
+          continue;
+        const std::vector<std::string> fields =
+          Utilities::split_string_list(line);
+        Point<dim> p;
+        bool       ok = fields.size() == dim;
+        for (unsigned int d = 0; ok && d < dim; ++d)
+          {
+            std::istringstream value(fields[d]);
+            ok = static_cast<bool>(value >> p[d]) && value.eof();
+          }
+        if (!ok)
+          throw InputError("Material points/Particle file = " + particle_file +
+                           ", line " + std::to_string(line_number) + ": <" +
+                           line + "> is not " + std::to_string(dim) +
+                           " comma-separated numbers.");
+        points.push_back(p);
+      }
+
+    // Locate every point; keep those in locally owned cells. Ids are the row
+    // numbers, so they are the same on any number of ranks.
+    GridTools::Cache<dim> cache(grid.get_triangulation(), grid.mapping);
+    const auto  locations = GridTools::compute_point_locations(cache, points);
+    const auto &cells     = std::get<0>(locations);
+    const auto &qpoints   = std::get<1>(locations);
+    const auto &indices   = std::get<2>(locations);
+
+    std::vector<double> properties(Props::n_properties);
+    for (unsigned int c = 0; c < cells.size(); ++c)
+      if (cells[c]->is_locally_owned())
+        {
+          const double mass = density * cells[c]->measure() / indices[c].size();
+          for (unsigned int q = 0; q < indices[c].size(); ++q)
+            {
+              const Point<dim> &position = points[indices[c][q]];
+              set_initial_properties(make_array_view(properties),
+                                     position,
+                                     mass,
+                                     density);
+              handler.insert_particle(position,
+                                      qpoints[c][q],
+                                      indices[c][q],
+                                      cells[c],
+                                      make_array_view(properties));
+            }
+        }
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::sort_into_cells(const BackgroundGrid<dim> &grid,
+                                       CellTable<dim>            &table,
+                                       const double               time)
+  {
+    // On the Cartesian grid a point's reference location is (x - lower) /
+    // extent, and a point that left its cell is in one of the cells that
+    // share a vertex with it (the time step keeps it within a cell). This
+    // replaces the mapping inversions of ParticleHandler's general sort
+    // (sort_particles_into_subdomains_and_cells), which bounded the step.
+    table.update(grid.get_triangulation());
+    std::vector<particle_iterator> leaving;
+    for (const unsigned int c : occupied_cells())
+      {
+        const auto range = handler.particles_in_cell(table.cells[c]);
+        for (auto p = range.begin(); p != range.end(); ++p)
+          if (!locate_in_cell(*p, table.lower[c], table.extents[c]))
+            leaving.push_back(p);
+      }
+    relocate(grid, table, time, leaving);
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::compact(const CellTable<dim> &table)
+  {
+    // The points are copied out cell by cell and inserted again into the
+    // emptied handler: its property pool starts afresh once every slot is
+    // released and hands out slots in the order of insertion. This visits
+    // the cells with points only; ParticleHandler's own sort
+    // (sort_particles_into_subdomains_and_cells, which also reorders the
+    // pool) visits every cell of the grid, and a scene in empty space paid
+    // for that.
+    const std::vector<unsigned int>    cells = occupied_cells();
+    const std::size_t                  n = handler.n_locally_owned_particles();
+    std::vector<unsigned int>          count;
+    std::vector<types::particle_index> ids;
+    std::vector<Point<dim>>            locations, references;
+    std::vector<double>                properties;
+    count.reserve(cells.size());
+    ids.reserve(n);
+    locations.reserve(n);
+    references.reserve(n);
+    properties.reserve(n * Props::n_properties);
+    for (const unsigned int c : cells)
+      {
+        count.push_back(0);
+        for (const auto &p : handler.particles_in_cell(table.cells[c]))
+          {
+            ++count.back();
+            ids.push_back(p.get_id());
+            locations.push_back(p.get_location());
+            references.push_back(p.get_reference_location());
+            const auto props = p.get_properties();
+            properties.insert(properties.end(), props.begin(), props.end());
+          }
+      }
+    handler.clear_particles();
+    handler.get_property_pool().reserve(ids.size());
+    std::size_t i = 0;
+    for (std::size_t j = 0; j < cells.size(); ++j)
+      for (unsigned int k = 0; k < count[j]; ++k, ++i)
+        handler.insert_particle(
+          locations[i],
+          references[i],
+          ids[i],
+          table.cells[cells[j]],
+          ArrayView<const double>(properties.data() + i * Props::n_properties,
+                                  Props::n_properties));
+    handler.update_cached_numbers();
+  }
+
+  template <int dim>
+  std::vector<unsigned int>
+  MaterialPoints<dim>::occupied_cells(const bool with_ghosts) const
+  {
+    std::vector<unsigned int> cells;
+    // The handler keeps one entry per non-empty cell; the end of a cell's
+    // range is the first point of the next one.
+    const auto walk = [&](auto p, const auto end) {
+      while (p != end)
+        {
+          const auto cell = p->get_surrounding_cell();
+          cells.push_back(cell->active_cell_index());
+          p = handler.particles_in_cell(cell).end();
+        }
+    };
+    walk(handler.begin(), handler.end());
+    if (with_ghosts)
+      walk(handler.begin_ghost(), handler.end_ghost());
+    // The handler's list is in cell order after its own sort; insertions
+    // into empty cells since then may break that order.
+    if (!std::is_sorted(cells.begin(), cells.end()))
+      std::sort(cells.begin(), cells.end());
+    return cells;
+  }
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::relocate(const BackgroundGrid<dim>      &grid,
+                                const CellTable<dim>           &table,
+                                const double                    time,
+                                std::vector<particle_iterator> &leaving)
+  {
+    std::ostringstream failure;
+    unsigned long long removed = 0; // through open faces
+    struct Move
+    {
+      unsigned int cell; // CellTable index of the new cell
+      std::size_t  data; // offset of id, location and properties in buffer
+    };
+    std::vector<Move>   moves;
+    std::vector<double> buffer; // id, location, properties per moved point
+    std::map<unsigned int, std::vector<double>> to_rank;
+    const unsigned int n_data = 1 + dim + Props::n_properties;
+    const auto         pack   = [&](std::vector<double>     &out,
+                          const particle_iterator &p) {
+      out.push_back(static_cast<double>(p->get_id()));
+      const Point<dim> &x = p->get_location();
+      for (unsigned int d = 0; d < dim; ++d)
+        out.push_back(x[d]);
+      const auto props = p->get_properties();
+      out.insert(out.end(), props.begin(), props.end());
+    };
+
+    for (const particle_iterator &p : leaving)
+      {
+        const Point<dim>  &x = p->get_location();
+        const unsigned int c = p->get_surrounding_cell()->active_cell_index();
+        int                k = table.find_near(c, x);
+        // Rarely farther (a fixed time step, a coarse cell beside fine
+        // ones): the cells around the cells around it.
+        for (auto n = table.vertex_neighbors_begin(c);
+             k < 0 && n != table.vertex_neighbors_end(c);
+             ++n)
+          k = table.find_near(*n, x);
+        if (k >= 0 && table.owned[k])
+          {
+            moves.push_back({static_cast<unsigned int>(k), buffer.size()});
+            pack(buffer, p);
+          }
+        else if (k >= 0 && table.relevant[k])
+          {
+            // A ghost cell: the point goes to its owner, with the cell.
+            auto      &out = to_rank[table.cells[k]->subdomain_id()];
+            const auto id  = table.cells[k]->id().template to_binary<dim>();
+            out.insert(out.end(), id.begin(), id.end());
+            pack(out, p);
+          }
+        else if (!grid.box_contains(x))
+          {
+            const unsigned int face = grid.exit_face(x);
+            if (grid.boundary_types[face] != BoundaryType::open)
+              failure << "material point " << p->get_id() << " at (" << x
+                      << ") left the domain through the "
+                      << BackgroundGrid<dim>::face_name(face)
+                      << " boundary (type '"
+                      << boundary_type_name(grid.boundary_types[face])
+                      << "', only 'open' lets material out) at time " << time
+                      << ". ";
+            else
+              ++removed;
+          }
+        else
+          failure << "material point " << p->get_id() << " at (" << x
+                  << ") moved more than one cell beyond "
+                  << (k >= 0 ? "its rank's region" : "its cell") << " at time "
+                  << time << "; reduce the time step. ";
+      }
+
+    // Collective (it updates the counts) even with nothing to remove.
+    handler.remove_particles(leaving);
+    const auto insert = [&](const unsigned int c, const double *data) {
+      Point<dim> x, xi;
+      for (unsigned int d = 0; d < dim; ++d)
+        {
+          x[d]  = data[1 + d];
+          xi[d] = (x[d] - table.lower[c][d]) / table.extents[c][d];
+        }
+      handler.insert_particle(x,
+                              xi,
+                              static_cast<types::particle_index>(data[0]),
+                              table.cells[c],
+                              ArrayView<const double>(data + 1 + dim,
+                                                      Props::n_properties));
+    };
+    for (const Move &m : moves)
+      insert(m.cell, buffer.data() + m.data);
+    if (Utilities::MPI::n_mpi_processes(grid.communicator) > 1)
+      {
+        const auto received =
+          Utilities::MPI::some_to_some(grid.communicator, to_rank);
+        constexpr unsigned int n_id = 4; // CellId::to_binary<dim>()
+        for (const auto &[rank, data] : received)
+          for (std::size_t i = 0; i + n_id + n_data <= data.size();
+               i += n_id + n_data)
+            {
+              CellId::binary_type binary;
+              for (unsigned int j = 0; j < n_id; ++j)
+                binary[j] = static_cast<unsigned int>(data[i + j]);
+              const auto cell =
+                grid.get_triangulation().create_cell_iterator(CellId(binary));
+              insert(cell->active_cell_index(), data.data() + i + n_id);
+            }
+      }
+    handler.update_cached_numbers();
+
+    // Without compaction the particle loops of
+    // benchmarks/explicit_3d.prm were 2.7 times slower after 100 steps. A
+    // compaction costs about a step's particle pass, so it runs once a
+    // quarter of the points moved. (Counted over all ranks: a checkpoint
+    // restores the count, so that a resumed run compacts at the same steps.)
+    moved_since_compaction +=
+      Utilities::MPI::sum(static_cast<unsigned long long>(leaving.size()),
+                          grid.communicator);
+    if (moved_since_compaction > 0.25 * handler.n_global_particles())
+      {
+        compact(table);
+        moved_since_compaction = 0;
+      }
+
+    n_removed_total += Utilities::MPI::sum(removed, grid.communicator);
+    // The messages are gathered only when there is one: the gather of
+    // strings costs more than the rest of the sort of a small scene.
+    if (Utilities::MPI::max(failure.str().empty() ? 0u : 1u,
+                            grid.communicator) > 0)
+      {
+        const std::vector<std::string> messages =
+          Utilities::MPI::all_gather(grid.communicator, failure.str());
+        std::string all;
+        for (const auto &m : messages)
+          all += m;
+        throw RunFailure(all);
+      }
+  }
+
+  template class MaterialPoints<1>;
+  template class MaterialPoints<2>;
+  template class MaterialPoints<3>;
+} // namespace impm

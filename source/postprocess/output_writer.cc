@@ -1,0 +1,520 @@
+#include <deal.II/base/data_out_base.h>
+#include <deal.II/base/exceptions.h>
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/utilities.h>
+#include <deal.II/grid/reference_cell.h>
+
+#include <deal.II/numerics/data_out.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/postprocess/output_writer.h>
+#include <impm/particles/particle_properties.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace impm
+{
+  void
+  write_file_atomically(const std::string                         &path,
+                        const std::function<void(std::ostream &)> &writer)
+  {
+    const std::string temporary = path + ".tmp";
+    {
+      std::ofstream out(temporary);
+      if (!out)
+        throw OutputError("cannot open " + temporary + " for writing");
+      writer(out);
+      out.flush();
+      if (!out)
+        throw OutputError("writing " + temporary + " failed");
+    }
+    if (std::rename(temporary.c_str(), path.c_str()) != 0)
+      throw OutputError("cannot rename " + temporary + " to " + path);
+  }
+
+  namespace
+  {
+    /// Runs @p writer on this rank and turns a failure on any rank into an
+    /// OutputError on all, so that no rank waits forever on another.
+    void
+    collective_write(MPI_Comm comm, const std::function<void()> &writer)
+    {
+      std::string error;
+      try
+        {
+          writer();
+        }
+      catch (const OutputError &e)
+        {
+          error = e.what();
+        }
+      std::string all;
+      for (const auto &e : Utilities::MPI::all_gather(comm, error))
+        if (!e.empty())
+          all += (all.empty() ? "" : "; ") + e;
+      if (!all.empty())
+        throw OutputError(all);
+    }
+  } // namespace
+
+  StatisticsFile::StatisticsFile(const std::string              &path,
+                                 const std::vector<std::string> &columns,
+                                 MPI_Comm                        comm)
+      : path(path)
+      , column_names(columns)
+      , communicator(comm)
+  {}
+
+  void
+  StatisticsFile::add_row(const std::vector<double> &values)
+  {
+    table.push_back(values);
+    write();
+  }
+
+  void
+  StatisticsFile::set_rows(const std::vector<std::vector<double>> &rows)
+  {
+    table = rows;
+    write();
+  }
+
+  void
+  StatisticsFile::write() const
+  {
+    collective_write(communicator, [&]() {
+      if (Utilities::MPI::this_mpi_process(communicator) != 0)
+        return;
+      write_file_atomically(path, [&](std::ostream &out) {
+        for (unsigned int c = 0; c < column_names.size(); ++c)
+          out << (c ? "," : "") << column_names[c];
+        out << '\n' << std::setprecision(12);
+        for (const auto &row : table)
+          {
+            for (unsigned int c = 0; c < row.size(); ++c)
+              out << (c ? "," : "") << row[c];
+            out << '\n';
+          }
+      });
+    });
+  }
+
+  namespace
+  {
+    /// The material points as dim-0 patches, with the fields INTERFACE.md
+    /// names.
+    template <int dim>
+    class ParticlePatches : public DataOutInterface<0, dim>
+    {
+    public:
+      ParticlePatches(const MaterialPoints<dim> &points,
+                      const unsigned int         rank)
+      {
+        using Props               = ParticleProperties<dim>;
+        static const char *axes[] = {"x", "y", "z"};
+        for (unsigned int d = 0; d < dim; ++d)
+          names.push_back("velocity");
+        names.push_back("pressure");
+        for (unsigned int i = 0; i < Props::n_tensor_components; ++i)
+          {
+            const auto ij =
+              SymmetricTensor<2, dim>::unrolled_to_component_indices(i);
+            names.push_back(std::string("stress_") + axes[ij[0]] + axes[ij[1]]);
+          }
+        names.push_back("material_id");
+        names.push_back("rank");
+        names.push_back("id");
+
+        patches.reserve(points.handler.n_locally_owned_particles());
+        for (const auto &particle : points.handler)
+          {
+            DataOutBase::Patch<0, dim> patch;
+            patch.vertices[0] = particle.get_location();
+            patch.patch_index = patches.size();
+            const auto props  = particle.get_properties();
+            const auto sigma =
+              read_symmetric_tensor<dim>(&props[Props::stress]);
+            patch.data.reinit(names.size(), 1);
+            unsigned int k = 0;
+            for (unsigned int d = 0; d < dim; ++d)
+              patch.data(k++, 0) = props[Props::velocity + d];
+            patch.data(k++, 0) = -trace(sigma) / dim;
+            for (unsigned int i = 0; i < Props::n_tensor_components; ++i)
+              patch.data(k++, 0) = props[Props::stress + i];
+            patch.data(k++, 0) = props[Props::material_id];
+            patch.data(k++, 0) = rank;
+            patch.data(k++, 0) = particle.get_id();
+            patches.push_back(std::move(patch));
+          }
+      }
+
+    protected:
+      const std::vector<DataOutBase::Patch<0, dim>> &
+      get_patches() const override
+      {
+        return patches;
+      }
+      std::vector<std::string>
+      get_dataset_names() const override
+      {
+        return names;
+      }
+      std::vector<
+        std::tuple<unsigned int,
+                   unsigned int,
+                   std::string,
+                   DataComponentInterpretation::DataComponentInterpretation>>
+      get_nonscalar_data_ranges() const override
+      {
+        if (dim == 1)
+          return {};
+        return {{0,
+                 dim - 1,
+                 "velocity",
+                 DataComponentInterpretation::component_is_part_of_vector}};
+      }
+
+    private:
+      std::vector<DataOutBase::Patch<0, dim>> patches;
+      std::vector<std::string>                names;
+    };
+
+    // zlib's best compression took 60 % of a 2D dam break run with a frame
+    // every 20 ms; best speed writes files about as small.
+    DataOutBase::VtkFlags
+    fast_vtk_flags()
+    {
+      DataOutBase::VtkFlags flags;
+      flags.compression_level = DataOutBase::VtkFlags::best_speed;
+      return flags;
+    }
+
+    std::string
+    piece_name(const std::string &base, const unsigned int rank)
+    {
+      return base + "." + Utilities::int_to_string(rank, 4) + ".vtu";
+    }
+
+    template <typename Writer>
+    void
+    write_pieces_and_record(const std::string &directory,
+                            const std::string &base,
+                            MPI_Comm           comm,
+                            const Writer      &writer)
+    {
+      const unsigned int rank = Utilities::MPI::this_mpi_process(comm);
+      collective_write(comm, [&]() {
+        write_file_atomically(directory + "/" + piece_name(base, rank),
+                              [&](std::ostream &out) {
+                                writer.write_vtu(out);
+                              });
+      });
+      collective_write(comm, [&]() {
+        if (rank != 0)
+          return;
+        std::vector<std::string> pieces;
+        for (unsigned int r = 0; r < Utilities::MPI::n_mpi_processes(comm); ++r)
+          pieces.push_back(piece_name(base, r));
+        write_file_atomically(directory + "/" + base + ".pvtu",
+                              [&](std::ostream &out) {
+                                writer.write_pvtu_record(out, pieces);
+                              });
+      });
+    }
+
+    /// Writes the patches of @p writer to DIRECTORY/BASE.h5 with parallel
+    /// HDF5 (one file for all ranks) and returns the XDMF entry of that
+    /// frame (valid on rank 0). HDF5 writes in place, so the file is
+    /// written under a temporary name that rank 0 renames once every rank
+    /// is done: a crash mid-write never leaves a partial BASE.h5. A frame
+    /// without any patch (no material point left) has no file, and its
+    /// entry is invalid, which XDMFEntry::get_xdmf_content skips.
+    template <int patch_dim, int spacedim>
+    XDMFEntry
+    write_hdf5_frame(const DataOutInterface<patch_dim, spacedim> &writer,
+                     const std::string                           &directory,
+                     const std::string                           &base,
+                     const double                                 time,
+                     MPI_Comm                                     comm)
+    {
+      // Duplicate vertices are kept: DataOut writes cell fields as the
+      // values at each cell's own vertices, and merging the vertices of
+      // neighbouring cells would keep only one cell's value there. This
+      // also makes the sizes independent of the partition.
+      DataOutBase::DataOutFilter filter(
+        DataOutBase::DataOutFilterFlags(/*filter_duplicate_vertices*/ false,
+                                        /*xdmf_hdf5_output*/ true));
+      writer.write_filtered_data(filter);
+
+      // deal.II 9.4 hands HDF5 a null buffer on a rank without nodes, where
+      // H5Dwrite fails on that rank alone and the others wait forever in
+      // the collective calls; so only the ranks with nodes write.
+      const bool         has_nodes = filter.n_nodes() > 0;
+      const unsigned int rank      = Utilities::MPI::this_mpi_process(comm);
+      if (Utilities::MPI::sum(has_nodes ? 1U : 0U, comm) == 0)
+        return XDMFEntry();
+      MPI_Comm writers = MPI_COMM_NULL;
+      MPI_Comm_split(comm, has_nodes ? 0 : MPI_UNDEFINED, rank, &writers);
+
+      const std::string name      = base + ".h5";
+      const std::string path      = directory + "/" + name;
+      const std::string temporary = path + ".tmp";
+      try
+        {
+          collective_write(comm, [&]() {
+            if (!has_nodes)
+              return;
+            try
+              {
+                writer.write_hdf5_parallel(filter, temporary, writers);
+              }
+            catch (const ExceptionBase &e)
+              {
+                // deal.II's AssertThrow on an HDF5 status (HDF5 has printed
+                // its error stack to stderr). The first sentence says what
+                // failed; the rest of ExcIO's text is generic advice.
+                std::ostringstream info;
+                e.print_info(info);
+                std::string reason = Utilities::trim(info.str());
+                reason = reason.substr(0, reason.find_first_of(".\n"));
+                throw OutputError("HDF5 could not write " + temporary + ": " +
+                                  reason);
+              }
+          });
+        }
+      catch (...)
+        {
+          if (writers != MPI_COMM_NULL)
+            MPI_Comm_free(&writers);
+          throw;
+        }
+      if (writers != MPI_COMM_NULL)
+        MPI_Comm_free(&writers);
+
+      collective_write(comm, [&]() {
+        if (rank == 0 && std::rename(temporary.c_str(), path.c_str()) != 0)
+          throw OutputError("cannot rename " + temporary + " to " + path);
+      });
+
+      // The entry that DataOutInterface::create_xdmf_entry would make, but
+      // that one takes the field names from rank 0's own patches and its
+      // cell count is wrong on a rank without patches. The XDMF file refers
+      // to the final name, relative to its own folder.
+      const std::uint64_t n_nodes =
+        Utilities::MPI::sum<std::uint64_t>(filter.n_nodes(), comm);
+      const std::uint64_t n_cells =
+        Utilities::MPI::sum<std::uint64_t>(has_nodes ? filter.n_cells() : 0,
+                                           comm);
+      std::vector<std::pair<std::string, unsigned int>> fields;
+      for (unsigned int i = 0; has_nodes && i < filter.n_data_sets(); ++i)
+        fields.emplace_back(filter.get_data_set_name(i),
+                            filter.get_data_set_dim(i));
+      const unsigned int n_ranks = Utilities::MPI::n_mpi_processes(comm);
+      const unsigned int first_rank =
+        Utilities::MPI::min(has_nodes ? rank : n_ranks, comm);
+      fields = Utilities::MPI::broadcast(comm, fields, first_rank);
+      XDMFEntry entry(name, name, time, n_nodes, n_cells, patch_dim, spacedim);
+      for (const auto &[field, components] : fields)
+        entry.add_attribute(field, components);
+      return entry;
+    }
+
+    /// The time-series record of the frames in @p entries, as
+    /// DataOutInterface::write_xdmf_file writes it. That function takes the
+    /// cell kind from the first local patch, which rank 0 need not have (no
+    /// material point in its part of the domain), and it writes in place;
+    /// here rank 0 writes the file whole or not at all.
+    void
+    write_xdmf_record(const std::string                               &path,
+                      const std::vector<std::pair<double, XDMFEntry>> &entries,
+                      const ReferenceCell                             &cell,
+                      MPI_Comm                                         comm)
+    {
+      collective_write(comm, [&]() {
+        if (Utilities::MPI::this_mpi_process(comm) != 0)
+          return;
+        write_file_atomically(path, [&](std::ostream &out) {
+          out << "<?xml version=\"1.0\" ?>\n"
+              << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+              << "<Xdmf Version=\"2.0\">\n"
+              << "  <Domain>\n"
+              << "    <Grid Name=\"CellTime\" GridType=\"Collection\" "
+                 "CollectionType=\"Temporal\">\n";
+          for (const auto &[time, entry] : entries)
+            {
+              // XDMFEntry prints the time with 6 digits, which would merge
+              // frames of a long run with a short output interval; this
+              // writes it with the 12 of statistics.csv.
+              std::string       content = entry.get_xdmf_content(3, cell);
+              const std::string tag     = "<Time Value=\"";
+              const auto        begin   = content.find(tag);
+              if (begin != std::string::npos)
+                {
+                  const auto end = content.find('"', begin + tag.size());
+                  std::ostringstream value;
+                  value << std::setprecision(12) << time;
+                  content.replace(begin + tag.size(),
+                                  end - begin - tag.size(),
+                                  value.str());
+                }
+              out << content;
+            }
+          out << "    </Grid>\n"
+              << "  </Domain>\n"
+              << "</Xdmf>\n";
+        });
+      });
+    }
+  } // namespace
+
+  template <int dim>
+  OutputWriter<dim>::OutputWriter(const std::string &directory,
+                                  MPI_Comm           comm,
+                                  const std::string &format)
+      : directory(directory)
+      , communicator(comm)
+      , format(format)
+  {
+    AssertThrow(format == "vtu" || format == "hdf5",
+                ExcMessage("unknown output format " + format));
+  }
+
+  template <int dim>
+  void
+  OutputWriter<dim>::write_particles(const double               time,
+                                     const std::string         &base,
+                                     const MaterialPoints<dim> &points)
+  {
+    ParticlePatches<dim> patches(points,
+                                 Utilities::MPI::this_mpi_process(
+                                   communicator));
+    if (format == "hdf5")
+      {
+        particle_entries.emplace_back(
+          time,
+          write_hdf5_frame(patches, directory, base, time, communicator));
+        return;
+      }
+    patches.set_flags(fast_vtk_flags());
+    write_pieces_and_record(directory, base, communicator, patches);
+    particle_records.emplace_back(time, base + ".pvtu");
+  }
+
+  template <int dim>
+  void
+  OutputWriter<dim>::write_grid(const double               time,
+                                const std::string         &base,
+                                const BackgroundGrid<dim> &grid,
+                                const ExplicitMPM<dim>    &mpm,
+                                const LevelSet<dim>       *level_set,
+                                const std::vector<double> *pressure)
+  {
+    DataOut<dim> data_out;
+    data_out.attach_dof_handler(grid.dof_handler);
+    std::vector<DataComponentInterpretation::DataComponentInterpretation>
+      interpretation(dim,
+                     DataComponentInterpretation::component_is_part_of_vector);
+    data_out.add_data_vector(mpm.velocity_new,
+                             std::vector<std::string>(dim, "velocity"),
+                             DataOut<dim>::type_dof_data,
+                             interpretation);
+    data_out.add_data_vector(mpm.mass,
+                             std::vector<std::string>(dim, "nodal_mass"),
+                             DataOut<dim>::type_dof_data,
+                             interpretation);
+    const auto   &tria = grid.get_triangulation();
+    Vector<float> level(tria.n_active_cells()), rank(tria.n_active_cells());
+    for (const auto &cell : tria.active_cell_iterators())
+      if (cell->is_locally_owned())
+        {
+          level[cell->active_cell_index()] = cell->level();
+          rank[cell->active_cell_index()]  = cell->subdomain_id();
+        }
+    data_out.add_data_vector(level,
+                             "refinement_level",
+                             DataOut<dim>::type_cell_data);
+    data_out.add_data_vector(rank, "rank", DataOut<dim>::type_cell_data);
+    Vector<double> p, phi, type;
+    if (level_set != nullptr && pressure != nullptr)
+      {
+        p.reinit(tria.n_active_cells());
+        phi.reinit(tria.n_active_cells());
+        type.reinit(tria.n_active_cells());
+        for (const auto &cell : tria.active_cell_iterators())
+          if (cell->is_locally_owned())
+            {
+              const unsigned int c = cell->active_cell_index();
+              p[c]    = c < pressure->size() ? (*pressure)[c] : 0.;
+              phi[c]  = c < level_set->phi.size() ? level_set->phi[c] : 0.;
+              type[c] = c < level_set->type.size() ?
+                          static_cast<double>(level_set->type[c]) :
+                          0.;
+            }
+        data_out.add_data_vector(p, "pressure", DataOut<dim>::type_cell_data);
+        data_out.add_data_vector(phi,
+                                 "level_set",
+                                 DataOut<dim>::type_cell_data);
+        data_out.add_data_vector(type,
+                                 "cell_type",
+                                 DataOut<dim>::type_cell_data);
+      }
+    data_out.build_patches(grid.mapping);
+    if (format == "hdf5")
+      {
+        grid_entries.emplace_back(
+          time,
+          write_hdf5_frame(data_out, directory, base, time, communicator));
+        return;
+      }
+    data_out.set_flags(fast_vtk_flags());
+    write_pieces_and_record(directory, base, communicator, data_out);
+    grid_records.emplace_back(time, base + ".pvtu");
+  }
+
+  template <int dim>
+  void
+  OutputWriter<dim>::write(const double               time,
+                           const BackgroundGrid<dim> &grid,
+                           const MaterialPoints<dim> &points,
+                           const ExplicitMPM<dim>    &mpm,
+                           const LevelSet<dim>       *level_set,
+                           const std::vector<double> *pressure)
+  {
+    const std::string number = Utilities::int_to_string(counter++, 5);
+    write_particles(time, "particles_" + number, points);
+    write_grid(time, "grid_" + number, grid, mpm, level_set, pressure);
+    if (format == "hdf5")
+      {
+        // Rewritten at every output, so the record lists all frames so far.
+        write_xdmf_record(directory + "/particles.xdmf",
+                          particle_entries,
+                          ReferenceCells::Vertex,
+                          communicator);
+        write_xdmf_record(directory + "/grid.xdmf",
+                          grid_entries,
+                          ReferenceCells::get_hypercube<dim>(),
+                          communicator);
+        return;
+      }
+    collective_write(communicator, [&]() {
+      if (Utilities::MPI::this_mpi_process(communicator) != 0)
+        return;
+      write_file_atomically(directory + "/particles.pvd",
+                            [&](std::ostream &out) {
+                              DataOutBase::write_pvd_record(out,
+                                                            particle_records);
+                            });
+      write_file_atomically(directory + "/grid.pvd", [&](std::ostream &out) {
+        DataOutBase::write_pvd_record(out, grid_records);
+      });
+    });
+  }
+
+  template class OutputWriter<1>;
+  template class OutputWriter<2>;
+  template class OutputWriter<3>;
+} // namespace impm
