@@ -40,7 +40,8 @@ target_include_directories(impm_library PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMA
 deal_ii_setup_target(impm_library)
 # The particle kernels: vectorized for this machine's instruction set (AVX2 and
 # FMA; not AVX-512, which valgrind cannot run and Zen 4 splits in halves).
-set_source_files_properties(${CMAKE_SOURCE_DIR}/source/methods/explicit/explicit_mpm.cc
+file(GLOB IMPM_KERNEL_SOURCES ${CMAKE_SOURCE_DIR}/source/methods/explicit/explicit_mpm*.cc)
+set_source_files_properties(${IMPM_KERNEL_SOURCES}
   ${CMAKE_SOURCE_DIR}/source/particles/material_points.cc
   PROPERTIES COMPILE_OPTIONS "-O3;-march=native;-mno-avx512f")
 

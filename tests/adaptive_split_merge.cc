@@ -83,7 +83,7 @@ check_counts(const std::string &what, impm::Simulator<dim> &sim)
 {
   // Cells whose closure lies inside the block 0.2 < x, y, z < 0.6.
   unsigned int n_interior = 0, n_wrong = 0;
-  for (const auto &cell : sim.grid.get_triangulation().active_cell_iterators())
+  for (const auto &cell : sim.get_grid().get_triangulation().active_cell_iterators())
     if (cell->is_locally_owned())
       {
         bool inside = true;
@@ -94,11 +94,11 @@ check_counts(const std::string &what, impm::Simulator<dim> &sim)
         if (!inside)
           continue;
         ++n_interior;
-        if (sim.points.handler.n_particles_in_cell(cell) != (1u << dim))
+        if (sim.get_points().handler.n_particles_in_cell(cell) != (1u << dim))
           ++n_wrong;
       }
   std::set<types::particle_index> ids;
-  for (const auto &p : sim.points.handler)
+  for (const auto &p : sim.get_points().handler)
     ids.insert(p.get_id());
   const unsigned long long n_ids =
     Utilities::MPI::sum<unsigned long long>(ids.size(), MPI_COMM_WORLD);

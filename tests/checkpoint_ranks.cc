@@ -122,8 +122,8 @@ end
     std::ostringstream progress;
     impm::Simulator<2> sim(parameters, ".", comm, progress);
     sim.run();
-    columns = sim.statistics->columns();
-    return sim.statistics->rows();
+    columns = sim.get_statistics().columns();
+    return sim.get_statistics().rows();
   }
 
   double

@@ -1,4 +1,4 @@
-// Empty space around a scene changes nothing (issue 6, "cost follows the
+// Empty space around a scene changes nothing (doc/performance.md, "cost follows the
 // scene"). Every per-step loop visits the cells with points, LevelSet's
 // region around them, and the nodal entries of those cells; the nodal
 // vectors are kept zero outside. A cell or node that the region missed

@@ -13,7 +13,7 @@ namespace impm
   {
     const auto it = numbers.find(name);
     if (it == numbers.end())
-      throw InputError("the checkpoint " + source + " lacks the entry <" +
+      throw InputError("the checkpoint " + source_folder + " lacks the entry <" +
                        name + ">.");
     return it->second;
   }
@@ -23,11 +23,11 @@ namespace impm
   {
     const auto &v = get_vector(name);
     if (v.size() != 1)
-      throw InputError("the checkpoint " + source + ": entry <" + name +
+      throw InputError("the checkpoint " + source_folder + ": entry <" + name +
                        "> has " + std::to_string(v.size()) +
                        " values, not 1.");
     if (!std::isfinite(v[0]))
-      throw InputError("the checkpoint " + source + ": entry <" + name +
+      throw InputError("the checkpoint " + source_folder + ": entry <" + name +
                        "> is not a finite number.");
     return v[0];
   }
@@ -37,7 +37,7 @@ namespace impm
   {
     const auto it = strings.find(name);
     if (it == strings.end())
-      throw InputError("the checkpoint " + source + " lacks the entry <" +
+      throw InputError("the checkpoint " + source_folder + " lacks the entry <" +
                        name + ">.");
     return it->second;
   }
@@ -71,9 +71,10 @@ namespace impm
   }
 
   SavedState
-  SavedState::deserialize(const std::string &text, const std::string &file)
+  SavedState::deserialize(const std::string &text, const std::string &folder)
   {
-    SavedState         s(file);
+    const std::string  file = folder + "/state.txt";
+    SavedState         s(folder);
     std::istringstream in(text);
     std::string        line;
     std::getline(in, line); // the tag, checked by the caller

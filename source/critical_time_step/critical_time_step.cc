@@ -51,6 +51,32 @@ namespace impm
     }
   } // namespace
 
+  namespace
+  {
+    constexpr StressUpdateScheme all_stress_update_schemes[] = {
+      StressUpdateScheme::USF,
+      StressUpdateScheme::USL,
+      StressUpdateScheme::MUSL,
+      StressUpdateScheme::moving_mesh};
+  }
+
+  std::string
+  stress_update_scheme_name(const StressUpdateScheme scheme)
+  {
+    switch (scheme)
+      {
+        case StressUpdateScheme::USF:
+          return "USF";
+        case StressUpdateScheme::USL:
+          return "USL";
+        case StressUpdateScheme::MUSL:
+          return "MUSL";
+        case StressUpdateScheme::moving_mesh:
+          return "moving mesh";
+      }
+    return "?";
+  }
+
   template <int dim>
   void
   CriticalTimeStep<dim>::declare_parameters(ParameterHandler &prm)
@@ -107,7 +133,9 @@ namespace impm
   CriticalTimeStep<dim>::parse_parameters(ParameterHandler &prm)
   {
     prm.enter_subsection("Time stepping");
-    scheme                   = prm.get("Scheme");
+    for (const StressUpdateScheme s : all_stress_update_schemes)
+      if (stress_update_scheme_name(s) == prm.get("Scheme"))
+        scheme = s;
     const std::string name   = prm.get("Critical time step formula");
     formula                  = name == "original"
                                  ? CriticalTimeStepFormula::original
@@ -127,11 +155,12 @@ namespace impm
   CriticalTimeStep<dim>::critical_time_step(
     const BackgroundGrid<dim>                        &grid,
     const MaterialPoints<dim>                        &points,
-    const LinearElastic<dim>                         &material,
+    const MaterialModel<dim>                         &material,
     const LinearAlgebra::distributed::Vector<double> *mesh_displacement,
     const bool                                        use_collected_sums) const
   {
-    const bool musl = scheme == "MUSL" || scheme == "USF";
+    const bool musl =
+      scheme == StressUpdateScheme::MUSL || scheme == StressUpdateScheme::USF;
     return critical_time_step(grid,
                               points,
                               material,
@@ -147,7 +176,7 @@ namespace impm
   CriticalTimeStep<dim>::critical_time_step(
     const BackgroundGrid<dim>                        &grid,
     const MaterialPoints<dim>                        &points,
-    const LinearElastic<dim>                         &material,
+    const MaterialModel<dim>                         &material,
     const CriticalTimeStepFormula                     formula,
     const bool                                        musl,
     const bool                                        fully_reconstructed,
@@ -300,7 +329,7 @@ namespace impm
   template <int dim>
   void
   CriticalTimeStep<dim>::begin_sums(const Triangulation<dim>     &tria,
-                                    const LinearElastic<dim>     &material,
+                                    const MaterialModel<dim>     &material,
                                     const CriticalTimeStepFormula formula) const
   {
     update_cell_table(tria);
@@ -365,7 +394,7 @@ namespace impm
   CriticalTimeStep<dim>::time_step(
     const BackgroundGrid<dim>                        &grid,
     const MaterialPoints<dim>                        &points,
-    const LinearElastic<dim>                         &material,
+    const MaterialModel<dim>                         &material,
     const LinearAlgebra::distributed::Vector<double> *mesh_displacement,
     const bool                                        use_collected_sums) const
   {

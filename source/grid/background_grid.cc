@@ -316,6 +316,36 @@ namespace impm
     return face;
   }
 
+  template <int dim>
+  void
+  BackgroundGrid<dim>::save(SavedState &state) const
+  {
+    std::vector<double> lower, upper, cells;
+    for (unsigned int d = 0; d < dim; ++d)
+      {
+        lower.push_back(lower_corner[d]);
+        upper.push_back(upper_corner[d]);
+        cells.push_back(n_cells_per_direction[d]);
+      }
+    state.set("lower_corner", lower);
+    state.set("upper_corner", upper);
+    state.set("cells_per_axis", cells);
+  }
+
+  template <int dim>
+  void
+  BackgroundGrid<dim>::check_saved(const SavedState &state) const
+  {
+    SavedState present;
+    save(present);
+    for (const auto &[name, values] : present.numbers)
+      if (!state.has(name) || state.get_vector(name) != values)
+        throw InputError("the checkpoint " + state.source() +
+                         " was written on another grid: Checkpoint/Resume = "
+                         "true needs the Grid/Lower corner, Upper corner and "
+                         "Cell size of the checkpoint.");
+  }
+
   template class BackgroundGrid<1>;
   template class BackgroundGrid<2>;
   template class BackgroundGrid<3>;

@@ -9,10 +9,6 @@ namespace impm
   LinearElastic<dim>::declare_parameters(ParameterHandler &prm)
   {
     prm.enter_subsection("Material");
-    prm.declare_entry("Model",
-                      "linear elastic",
-                      Patterns::Selection("linear elastic|Newtonian fluid"),
-                      "Constitutive model of the material points: linear elastic (Method = explicit) or Newtonian fluid (Method = iMPM or WCMPM).");
     prm.declare_entry("Density",
                       "1000",
                       Patterns::Double(0),

@@ -11,7 +11,7 @@ namespace impm
   void
   NewtonianFluid<dim>::declare_parameters(ParameterHandler &prm)
   {
-    // Model and Density are declared by LinearElastic, which every run has.
+    // Density is declared by LinearElastic (declare_material_parameters).
     prm.enter_subsection("Material");
     prm.declare_entry("Viscosity",
                       "0",

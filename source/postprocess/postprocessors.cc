@@ -325,22 +325,23 @@ namespace impm
   }
 
   template <int dim>
-  std::vector<std::string>
-  Postprocessors<dim>::save_state() const
+  void
+  Postprocessors<dim>::save(SavedState &state) const
   {
-    std::vector<std::string> states;
-    for (const auto &p : postprocessors)
-      states.push_back(p->save_state());
-    return states;
+    state.set("n_postprocessors", double(postprocessors.size()));
+    for (unsigned int i = 0; i < postprocessors.size(); ++i)
+      state.set_string("postprocessor_" + std::to_string(i),
+                       postprocessors[i]->save_state());
   }
 
   template <int dim>
   void
-  Postprocessors<dim>::load_state(const std::vector<std::string> &states)
+  Postprocessors<dim>::load(const SavedState &state)
   {
-    AssertDimension(states.size(), postprocessors.size());
+    // The statistics columns were checked already: the same list.
     for (unsigned int i = 0; i < postprocessors.size(); ++i)
-      postprocessors[i]->load_state(states[i]);
+      postprocessors[i]->load_state(
+        state.get_string("postprocessor_" + std::to_string(i)));
   }
 
   template <int dim>

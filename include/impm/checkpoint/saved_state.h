@@ -18,10 +18,16 @@ namespace impm
   class SavedState
   {
   public:
-    /// The file a state was read from (for the messages of get()).
+    /// The checkpoint folder a state was read from (for the messages).
     explicit SavedState(const std::string &source = "")
-        : source(source)
+        : source_folder(source)
     {}
+
+    const std::string &
+    source() const
+    {
+      return source_folder;
+    }
 
     void
     set(const std::string &name, const double value)
@@ -60,15 +66,15 @@ namespace impm
     /// line per entry, and `end`.
     std::string
     serialize(const std::string &tag) const;
-    /// Parses serialize()'s text from @p file; InputError on an unreadable
-    /// line.
+    /// Parses serialize()'s text, read from the file state.txt of the
+    /// checkpoint folder @p folder; InputError on an unreadable line.
     static SavedState
-    deserialize(const std::string &text, const std::string &file);
+    deserialize(const std::string &text, const std::string &folder);
 
     std::map<std::string, std::vector<double>> numbers;
     std::map<std::string, std::string>         strings;
 
   private:
-    std::string source;
+    std::string source_folder;
   };
 } // namespace impm

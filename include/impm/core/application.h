@@ -8,7 +8,7 @@
 namespace impm
 {
   /**
-   * The `impm` command line of INTERFACE.md:
+   * The `impm` command line of doc/command_line.md:
    *
    *   impm PARAMETER_FILE [--set 'Subsection/Name=value']...
    * [--output-directory DIR] impm --print-parameters impm --version

@@ -34,7 +34,7 @@ namespace impm
     using std::runtime_error::runtime_error;
   };
 
-  /// Exit codes of INTERFACE.md.
+  /// Exit codes of doc/command_line.md.
   namespace ExitCode
   {
     constexpr int success      = 0;

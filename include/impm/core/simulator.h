@@ -3,26 +3,25 @@
 #include <deal.II/base/conditional_ostream.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/timer.h>
-#include <deal.II/base/tensor.h>
 
+#include <impm/checkpoint/checkpoint.h>
+#include <impm/core/parameters.h>
+#include <impm/core/time_control.h>
+#include <impm/critical_time_step/critical_time_step.h>
+#include <impm/critical_time_step/stability_analysis.h>
+#include <impm/free_surface/level_set.h>
 #include <impm/grid/adaptive_refinement.h>
-
 #include <impm/grid/background_grid.h>
 #include <impm/grid/cell_table.h>
-#include <impm/checkpoint/checkpoint.h>
-#include <impm/critical_time_step/critical_time_step.h>
-#include <impm/methods/explicit/explicit_mpm.h>
-#include <impm/methods/impm/incompressible_mpm.h>
-#include <impm/free_surface/level_set.h>
-#include <impm/materials/newtonian_fluid.h>
-#include <impm/materials/linear_elastic.h>
+#include <impm/materials/material_model.h>
+#include <impm/methods/interface.h>
+#include <impm/particles/gimp.h>
 #include <impm/particles/material_points.h>
 #include <impm/postprocess/output_writer.h>
 #include <impm/postprocess/postprocessors.h>
-#include <impm/critical_time_step/stability_analysis.h>
 
-#include <limits>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <string>
 
@@ -31,11 +30,12 @@ namespace impm
   using namespace dealii;
 
   /**
-   * A whole run: owns the top-level parameters (Dimension, Method, Mode, End
-   * time, Output directory, Gravity) and every module, and drives the time
-   * loop of DESIGN.md. Construction parses and checks all parameters
+   * A whole run: the wiring of the modules and the time loop
+   * (doc/architecture.md). Construction parses and checks all parameters
    * (InputError); run() sets up, steps and writes output (RunFailure,
-   * OutputError).
+   * OutputError). One class over three files: simulator.cc (parameters and
+   * the loop), simulator_setup.cc (set-up, grid adaptation, output,
+   * checkpoints), simulator_summary.cc (the run summary).
    */
   template <int dim>
   class Simulator
@@ -58,72 +58,47 @@ namespace impm
     void
     run();
 
-    /// Appends one statistics row (and VTU files) for the present state.
-    void
-    write_output();
-
-    /// The solution method (INTERFACE.md `Method`).
-    enum class Method
+    /// What tests look at.
+    const BackgroundGrid<dim> &
+    get_grid() const
     {
-      explicit_mpm, ///< explicit MPM for solids
-      iMPM,         ///< incompressible MPM (seed 1 sections 3-6)
-      WCMPM         ///< weakly compressible MPM (seed 1 section 2)
-    };
-    Method method = Method::explicit_mpm;
-
-    BackgroundGrid<dim>               grid;
-    LinearElastic<dim>                material;
-    NewtonianFluid<dim>               fluid;
-    /// WCMPM: the linear elastic stand-in with the wave modulus rho c^2 of
-    /// the equation of state, for the explicit critical time step.
-    LinearElastic<dim>                acoustic;
-    MaterialPoints<dim>               points;
-    CriticalTimeStep<dim>             time_stepping;
-    Postprocessors<dim>               postprocessors;
-    StabilityAnalysis<dim>            stability_analysis;
-    bool                              stability_analysis_mode = false;
-    Tensor<1, dim>                    gravity;
-    std::unique_ptr<ExplicitMPM<dim>> mpm;
-    /// Fluids: the cell-centred fields (level set, cell types, pressure).
-    CellTable<dim>                          cells;
-    LevelSet<dim>                           level_set;
-    std::unique_ptr<IncompressibleMPM<dim>> impm;
-    GIMPInterpolation<dim>                  gimp;
-    /// WCMPM: the mean particle pressure per cell, for output.
-    std::vector<double>                     cell_pressure;
-    /// Steps limited by each TimeStepLimit (iMPM).
-    std::array<unsigned long long, 5>       limit_counts{};
-    std::unique_ptr<StatisticsFile>   statistics;
-    /// Subsection Checkpoint: writes checkpoints, resumes from one.
-    Checkpoint<dim>                   checkpoint;
-    /// Declared after the points and cell fields it moves along.
-    AdaptiveRefinement<dim>           adaptive;
-    /// The wall time per phase of the run, printed at its end (rank 0).
-    ConditionalOStream                timer_stream;
-    TimerOutput                       timer;
-
-    double             end_time = 1;
-    std::string        output_directory;
-    double             time = 0;
-    double             dt   = 0;
-    unsigned long long step = 0;
-    /// Wall time of the time loop alone (set-up excluded), seconds.
-    double             stepping_wall_time = 0;
-    unsigned long long particle_steps     = 0;
-    /// The smallest and largest step taken (the last, cut to End time,
-    /// not counted).
-    double smallest_dt = std::numeric_limits<double>::infinity();
-    double largest_dt  = 0;
-    /// Wall time spent evaluating the critical time step formula.
-    double time_step_wall_time = 0;
-    /// The time of the next statistics row and output frame.
-    double next_output = 0;
+      return grid;
+    }
+    const MaterialPoints<dim> &
+    get_points() const
+    {
+      return points;
+    }
+    const StatisticsFile &
+    get_statistics() const
+    {
+      return *statistics;
+    }
 
   private:
-    // Saves and restores the output writer and the wall-time origin.
-    friend class Checkpoint<dim>;
+    /// The checks that involve more than one module (InputError): before
+    /// the modules parse theirs (the method and the material model), and
+    /// after.
+    void
+    check_method_and_model(ParameterHandler &prm) const;
+    void
+    check_parameter_combinations(ParameterHandler &prm) const;
 
-    /// The free surface and cell pressure of the present state (fluids).
+    /// The verbs of the time loop.
+    void
+    take_step();
+    void
+    write_output();
+    /// After a RunFailure: the present state as the last output, the state
+    /// at the start of the failed step as a checkpoint.
+    void
+    keep_failed_state();
+    void
+    write_checkpoint();
+    void
+    print_summary() const;
+
+    /// The cell fields of the present state (fluids).
     void
     update_cell_fields();
     /**
@@ -135,16 +110,59 @@ namespace impm
      */
     void
     adapt_grid(const bool initial);
-    /// The edge of the smallest cell the grid can have.
-    double
-    finest_cell_size() const;
     SimulationState<dim>
     state() const;
 
-    MPI_Comm                           communicator;
-    std::ostream                      &progress_stream;
+    /// Checkpoints: every component's state by name, and the reverse.
+    typename Checkpoint<dim>::Contents
+    collect_checkpoint() const;
+    /// Reads the newest checkpoint into the grid, points and cell fields
+    /// (instead of seeding); the output's part waits for finish_resume().
+    void
+    resume();
+    void
+    finish_resume();
+
+    MPI_Comm       communicator;
+    std::ostream  &progress_stream;
+    RunParameters<dim> parameters;
+
+    BackgroundGrid<dim>                 grid;
+    std::unique_ptr<MaterialModel<dim>> material;
+    MaterialPoints<dim>                 points;
+    CriticalTimeStep<dim>               time_stepping;
+    Postprocessors<dim>                 postprocessors;
+    StabilityAnalysis<dim>              stability_analysis;
+    /// Cell fields: the cell table, the level set (fluids), the GIMP node
+    /// lattice.
+    CellTable<dim>         cells;
+    LevelSet<dim>          level_set;
+    GIMPInterpolation<dim> gimp;
+    Checkpoint<dim>        checkpoint;
+    /// Declared after the points and cell fields it moves along.
+    AdaptiveRefinement<dim> adaptive;
+    /// The wall time per phase of the run, printed at its end (rank 0).
+    ConditionalOStream timer_stream;
+    TimerOutput        timer;
+    std::unique_ptr<Methods::Interface<dim>> method;
+
+    std::optional<TimeControl>         time_control;
+    std::unique_ptr<StatisticsFile>    statistics;
     std::unique_ptr<OutputWriter<dim>> writer;
-    double                             start_wall_time = 0;
-    bool                               is_set_up       = false;
+
+    /// Wall times (s): the run's start, the time loop alone (set-up
+    /// excluded; a resumed run counts the steps before it), the critical
+    /// time step formula.
+    double             start_wall_time     = 0;
+    double             loop_start          = 0;
+    double             stepping_wall_time  = 0;
+    double             time_step_wall_time = 0;
+    unsigned long long particle_steps      = 0;
+    bool               is_set_up           = false;
+    /// The state at the start of the present step, with Checkpoint/Interval
+    /// > 0: what a failed step writes (with the points' backup).
+    std::optional<typename Checkpoint<dim>::Contents> failure_snapshot;
+    /// What resume() read and finish_resume() applies.
+    SavedState resumed_state;
   };
 } // namespace impm

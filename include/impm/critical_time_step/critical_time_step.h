@@ -6,7 +6,7 @@
 
 #include <impm/grid/background_grid.h>
 #include <impm/critical_time_step/critical_time_step_formulas.h>
-#include <impm/materials/linear_elastic.h>
+#include <impm/materials/material_model.h>
 #include <impm/particles/material_points.h>
 
 #include <boost/signals2/connection.hpp>
@@ -18,6 +18,23 @@
 namespace impm
 {
   using namespace dealii;
+
+  /// When the particle stress is updated within a step (seed 2 section 2, Fig.
+  /// 2).
+  enum class StressUpdateScheme
+  {
+    USF,  ///< update stress first: from the grid velocity of the P2G momentum
+    USL,  ///< update stress last: from the updated grid velocity
+    MUSL, ///< modified USL: from the grid velocity of the remapped updated
+          ///< particle momentum (eq. 47-48)
+    moving_mesh ///< fully Lagrangian (section 2.2): the grid moves with the
+                ///< points, which keep their cells; USL stress update
+  };
+
+  /// The `Time stepping/Scheme` value of @p scheme: USF, USL, MUSL, moving
+  /// mesh.
+  std::string
+  stress_update_scheme_name(const StressUpdateScheme scheme);
 
   /// Which critical time step estimate the explicit MPM uses (seed 2).
   enum class CriticalTimeStepFormula
@@ -77,7 +94,7 @@ namespace impm
     double
     critical_time_step(const BackgroundGrid<dim> &grid,
                        const MaterialPoints<dim> &points,
-                       const LinearElastic<dim>  &material,
+                       const MaterialModel<dim>  &material,
                        const LinearAlgebra::distributed::Vector<double>
                                  *mesh_displacement  = nullptr,
                        const bool use_collected_sums = false) const;
@@ -87,7 +104,7 @@ namespace impm
     double
     critical_time_step(const BackgroundGrid<dim>    &grid,
                        const MaterialPoints<dim>    &points,
-                       const LinearElastic<dim>     &material,
+                       const MaterialModel<dim>     &material,
                        const CriticalTimeStepFormula formula,
                        const bool                    musl,
                        const bool                    fully_reconstructed,
@@ -99,7 +116,7 @@ namespace impm
     double
     time_step(const BackgroundGrid<dim> &grid,
               const MaterialPoints<dim> &points,
-              const LinearElastic<dim>  &material,
+              const MaterialModel<dim>  &material,
               const LinearAlgebra::distributed::Vector<double>
                         *mesh_displacement  = nullptr,
               const bool use_collected_sums = false) const;
@@ -113,7 +130,7 @@ namespace impm
      */
     void
     begin_sums(const Triangulation<dim>     &tria,
-               const LinearElastic<dim>     &material,
+               const MaterialModel<dim>     &material,
                const CriticalTimeStepFormula formula) const;
 
     /// One point of the cell with active index @p cell_index: mass, volume,
@@ -149,7 +166,7 @@ namespace impm
         }
     }
 
-    std::string             scheme  = "USL";
+    StressUpdateScheme      scheme  = StressUpdateScheme::USL;
     CriticalTimeStepFormula formula = CriticalTimeStepFormula::original;
     bool                    sound_speed_modification = false;
     double                  cfl_number               = 0.5;

@@ -70,7 +70,7 @@ namespace impm
      * them in the second, the stencils of the curvature and of the
      * velocity extrapolation in the third. Outside, phi = 2 times the
      * finest cell edge and the type is air, and the per-step loops of iMPM
-     * visit these cells only (issue 6: empty space costs nothing).
+     * visit these cells only (doc/performance.md: empty space costs nothing).
      */
     void
     update_region(const CellTable<dim> &table, MaterialPoints<dim> &points);

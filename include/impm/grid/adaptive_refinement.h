@@ -16,7 +16,7 @@ namespace impm
   using namespace dealii;
 
   /**
-   * Adaptive refinement of the background grid (INTERFACE.md `Grid/Adaptive
+   * Adaptive refinement of the background grid (doc/parameters.md, `Grid/Adaptive
    * refinement`) and the load balance of the ranks.
    *
    * Every `Interval` steps, a cell is refined (one level per call, up to
@@ -76,6 +76,16 @@ namespace impm
     Criterion    criterion     = Criterion::free_surface;
     double       band_width    = 3;
     unsigned int interval      = 5;
+
+    /// The edge of the smallest cell @p grid can have: its static levels,
+    /// or the adaptive maximum level when that is finer.
+    double
+    finest_cell_size(const BackgroundGrid<dim> &grid) const
+    {
+      const unsigned int levels =
+        std::max(grid.static_refinement_levels, enabled ? maximum_level : 0u);
+      return grid.cell_size / (1u << levels);
+    }
 
     /// Connects the partition weights (points per cell) to the
     /// triangulation of @p grid; call once the points are seeded.

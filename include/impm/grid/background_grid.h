@@ -13,6 +13,7 @@
 #include <deal.II/fe/mapping_cartesian.h>
 #include <deal.II/grid/tria.h>
 
+#include <impm/checkpoint/saved_state.h>
 #include <impm/grid/nodal_constraints.h>
 
 #include <array>
@@ -23,7 +24,7 @@ namespace impm
 {
   using namespace dealii;
 
-  /// The boundary types of INTERFACE.md, one per face of the box.
+  /// The boundary types of doc/grid.md, one per face of the box.
   enum class BoundaryType
   {
     no_slip,
@@ -108,6 +109,14 @@ namespace impm
     std::unique_ptr<Triangulation<dim>> triangulation;
 
   public:
+    /// The box and its coarse cells, by name (doc/checkpoint.md);
+    /// check_saved() throws InputError when @p state was written on another
+    /// grid.
+    void
+    save(SavedState &state) const;
+    void
+    check_saved(const SavedState &state) const;
+
     Point<dim>                        lower_corner;
     Point<dim>                        upper_corner;
     double                            cell_size = 0;

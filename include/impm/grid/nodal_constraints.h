@@ -19,7 +19,7 @@ namespace impm
    * AffineConstraints::distribute() of a distributed vector imports the
    * whole vector into a ghosted copy first, so its cost grows with the grid
    * rather than the constraints: several times the particle work of a step
-   * when a scene fills a small part of its box (issue 6).
+   * when a scene fills a small part of its box (doc/performance.md).
    */
   class NodalConstraints
   {

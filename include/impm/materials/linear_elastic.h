@@ -3,6 +3,8 @@
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/symmetric_tensor.h>
 
+#include <impm/materials/material_model.h>
+
 namespace impm
 {
   using namespace dealii;
@@ -14,15 +16,27 @@ namespace impm
    * uniaxial stress in 1D).
    */
   template <int dim>
-  class LinearElastic
+  class LinearElastic final : public MaterialModel<dim>
   {
   public:
     static void
     declare_parameters(ParameterHandler &prm);
 
+    std::string
+    name() const override
+    {
+      return "linear elastic";
+    }
+
     /// Reads subsection Material; throws InputError for bad values.
     void
-    parse_parameters(ParameterHandler &prm);
+    parse_parameters(ParameterHandler &prm) override;
+
+    double
+    reference_density() const override
+    {
+      return density;
+    }
 
     /// C : strain increment.
     SymmetricTensor<2, dim>
@@ -42,7 +56,7 @@ namespace impm
      * keeps sigma = C eps exactly.
      */
     double
-    strain_energy_density(const SymmetricTensor<2, dim> &sigma) const
+    strain_energy_density(const SymmetricTensor<2, dim> &sigma) const override
     {
       const double tr = trace(sigma);
       return (sigma * sigma - lambda * tr * tr / (dim * lambda + 2 * mu)) /
@@ -55,7 +69,7 @@ namespace impm
      * in 2D/3D (equal to E for Poisson's ratio 0, the paper's cantilever).
      */
     double
-    wave_modulus() const
+    wave_modulus() const override
     {
       return lambda + 2 * mu;
     }

@@ -3,6 +3,8 @@
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/symmetric_tensor.h>
 
+#include <impm/materials/material_model.h>
+
 #include <cmath>
 
 namespace impm
@@ -30,15 +32,41 @@ namespace impm
    * gauge form p = c^2 (rho - rho_0), whose gradient is the same.
    */
   template <int dim>
-  class NewtonianFluid
+  class NewtonianFluid final : public MaterialModel<dim>
   {
   public:
     static void
     declare_parameters(ParameterHandler &prm);
 
+    std::string
+    name() const override
+    {
+      return "Newtonian fluid";
+    }
+
+    double
+    reference_density() const override
+    {
+      return density;
+    }
+
+    /// rho_0 c^2: the acoustic wave of the equation of state (WCMPM).
+    double
+    wave_modulus() const override
+    {
+      return density * sound_speed * sound_speed;
+    }
+
+    /// A fluid stores no strain energy.
+    double
+    strain_energy_density(const SymmetricTensor<2, dim> &) const override
+    {
+      return 0;
+    }
+
     /// Reads subsection Material; throws InputError for bad values.
     void
-    parse_parameters(ParameterHandler &prm);
+    parse_parameters(ParameterHandler &prm) override;
 
     /// s = 2 mu dev(D) (eq. 24).
     SymmetricTensor<2, dim>

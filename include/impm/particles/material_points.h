@@ -5,6 +5,7 @@
 
 #include <deal.II/particles/particle_handler.h>
 
+#include <impm/checkpoint/saved_state.h>
 #include <impm/grid/background_grid.h>
 #include <impm/grid/cell_table.h>
 #include <impm/particles/particle_properties.h>
@@ -15,9 +16,6 @@
 namespace impm
 {
   using namespace dealii;
-
-  template <int dim>
-  class Checkpoint;
 
   /**
    * The material points: a Particles::ParticleHandler with the property
@@ -130,7 +128,7 @@ namespace impm
      * with @p with_ghosts also the ghost cells that hold ghost points. Built
      * from ParticleHandler's list of non-empty cells, so its cost is that of
      * the points' cells, not of the grid: every per-step loop starts from
-     * these cells, and empty space costs nothing (issue 6).
+     * these cells, and empty space costs nothing (doc/performance.md).
      */
     std::vector<unsigned int>
     occupied_cells(const bool with_ghosts = false) const;
@@ -142,6 +140,24 @@ namespace impm
       return n_removed_total;
     }
 
+    /// The counters a resumed run needs and the property layout, by name
+    /// (doc/checkpoint.md); the points themselves go with the forest.
+    /// load() throws InputError for another layout.
+    void
+    save(SavedState &state) const;
+    void
+    load(const SavedState &state);
+
+    /// Keeps the locally owned points (cell, id, location, reference
+    /// location, properties) in memory: the state at the start of a step,
+    /// which a failed step, having moved them already, writes instead.
+    void
+    backup(const BackgroundGrid<dim> &grid);
+    /// Puts the points of the last backup() back, in their cells and order
+    /// (the grid must not have changed since); false without a backup.
+    bool
+    restore(const BackgroundGrid<dim> &grid);
+
     Particles::ParticleHandler<dim> handler;
     unsigned int                    particles_per_cell = 2;
     /// Interpolation = GIMP.
@@ -151,9 +167,6 @@ namespace impm
     std::string                    particle_file;
 
   private:
-    // Restores the removed-points counter.
-    friend class Checkpoint<dim>;
-
     void
     seed_regular(const BackgroundGrid<dim> &grid, const double density);
     void
@@ -170,5 +183,12 @@ namespace impm
     /// compacted.
     unsigned long long moved_since_compaction = 0;
     bool               handler_initialized    = false;
+
+    /// The last backup(): per point its cell (active index), id, and
+    /// location, reference location and properties in a row.
+    bool                               have_backup = false;
+    std::vector<unsigned int>          backup_cells;
+    std::vector<types::particle_index> backup_ids;
+    std::vector<double>                backup_data;
   };
 } // namespace impm

@@ -13,7 +13,7 @@ namespace impm
    * cell, computed from the reference location in [0,1]^dim (seed 1 eq. 6;
    * seed 2 eq. 3). Vertex v is deal.II's: bit d of v says whether the vertex
    * sits at the upper end of direction d. This replaces FEValues in the hot
-   * loops (DESIGN.md, performance habits).
+   * loops (doc/performance.md).
    */
   template <int dim>
   struct Q1Shape

@@ -2,6 +2,7 @@
 
 #include <deal.II/base/data_out_base.h>
 
+#include <impm/checkpoint/saved_state.h>
 #include <impm/grid/background_grid.h>
 #include <impm/methods/explicit/explicit_mpm.h>
 #include <impm/free_surface/level_set.h>
@@ -16,9 +17,6 @@
 namespace impm
 {
   using namespace dealii;
-
-  template <int dim>
-  class Checkpoint;
 
   /**
    * Writes @p path whole or not at all: the content goes to a temporary file
@@ -55,6 +53,14 @@ namespace impm
     /// rows up to its checkpoint).
     void
     set_rows(const std::vector<std::vector<double>> &rows);
+
+    /// The columns and rows so far, by name (doc/checkpoint.md). load()
+    /// throws InputError for other columns, and rewrites the file with the
+    /// rows up to the checkpoint.
+    void
+    save(SavedState &state) const;
+    void
+    load(const SavedState &state);
 
   private:
     void
@@ -96,10 +102,13 @@ namespace impm
           const LevelSet<dim>       *level_set = nullptr,
           const std::vector<double> *pressure  = nullptr);
 
-  private:
-    // Saves and restores the frame counter and the PVD records.
-    friend class Checkpoint<dim>;
+    /// The frame counter and the time-series records, by name.
+    void
+    save(SavedState &state) const;
+    void
+    load(const SavedState &state);
 
+  private:
     void
     write_particles(const double               time,
                     const std::string         &base,

@@ -6,6 +6,7 @@
 
 #include <deal.II/lac/la_parallel_vector.h>
 
+#include <impm/checkpoint/saved_state.h>
 #include <impm/grid/background_grid.h>
 #include <impm/grid/cell_table.h>
 #include <impm/free_surface/level_set.h>
@@ -153,11 +154,11 @@ namespace impm
     column_names() const;
     std::vector<double>
     values(const SimulationState<dim> &state) const;
-    /// Postprocessor::save_state() of each, in order.
-    std::vector<std::string>
-    save_state() const;
+    /// Postprocessor::save_state() of each (doc/checkpoint.md).
     void
-    load_state(const std::vector<std::string> &states);
+    save(SavedState &state) const;
+    void
+    load(const SavedState &state);
 
     double      output_interval = 0;
     std::string output_format   = "vtu";

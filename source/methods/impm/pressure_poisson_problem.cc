@@ -389,6 +389,44 @@ namespace impm
     return iterations;
   }
 
+  template <int dim>
+  void
+  PressurePoissonProblem<dim>::save(SavedState &state) const
+  {
+    state.set("pressure_assembly_time", assembly_time);
+    state.set("pressure_setup_time", setup_time);
+    state.set("pressure_cg_time", cg_time);
+    state.set("pressure_total_iterations", total_iterations);
+    state.set("pressure_total_fluid_cells", total_fluid_cells);
+    state.set("pressure_n_solves", n_solves);
+    state.set("pressure_n_setups", n_setups);
+    state.set("pressure_last_iterations", last_iterations);
+  }
+
+  template <int dim>
+  void
+  PressurePoissonProblem<dim>::load(const SavedState &state)
+  {
+    assembly_time     = state.get("pressure_assembly_time");
+    setup_time        = state.get("pressure_setup_time");
+    cg_time           = state.get("pressure_cg_time");
+    total_iterations  = state.get("pressure_total_iterations");
+    total_fluid_cells = state.get("pressure_total_fluid_cells");
+    n_solves          = state.get("pressure_n_solves");
+    n_setups          = state.get("pressure_n_setups");
+    last_iterations   = state.get("pressure_last_iterations");
+  }
+
+  template <int dim>
+  void
+  PressurePoissonProblem<dim>::reset_preconditioner()
+  {
+    preconditioner.reset();
+    previous_global_index.clear();
+    rebuild_next           = false;
+    iterations_after_setup = 0;
+  }
+
   template class PressurePoissonProblem<1>;
   template class PressurePoissonProblem<2>;
   template class PressurePoissonProblem<3>;

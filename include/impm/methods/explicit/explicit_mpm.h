@@ -19,21 +19,6 @@ namespace impm
 {
   using namespace dealii;
 
-  /// When the particle stress is updated within a step (seed 2 section 2, Fig.
-  /// 2).
-  enum class StressUpdateScheme
-  {
-    USF,  ///< update stress first: from the grid velocity of the P2G momentum
-    USL,  ///< update stress last: from the updated grid velocity
-    MUSL, ///< modified USL: from the grid velocity of the remapped updated
-          ///< particle momentum (eq. 47-48)
-    moving_mesh ///< fully Lagrangian (section 2.2): the grid moves with the
-                ///< points, which keep their cells; USL stress update
-  };
-
-  StressUpdateScheme
-  parse_stress_update_scheme(const std::string &name);
-
   /**
    * The explicit MPM step of seed 2 section 2 (and seed 1 section 2); in the
    * update-stress-last scheme (USL):
@@ -63,7 +48,7 @@ namespace impm
     ExplicitMPM(const BackgroundGrid<dim> &grid,
                 CellTable<dim>            &cells,
                 MaterialPoints<dim>       &points,
-                const LinearElastic<dim>  &material,
+                const MaterialModel<dim>  &model,
                 const Tensor<1, dim>      &gravity);
 
     /// Sizes the nodal vectors after the grid's dofs were (re)distributed.
@@ -79,7 +64,7 @@ namespace impm
      * The entries of the last region that are not in this one are zeroed
      * in every vector of nodal_fields, so that these vectors are zero
      * outside the region and the grid loops visit the region only: empty
-     * space around a scene costs nothing per step (issue 6).
+     * space around a scene costs nothing per step (doc/performance.md).
      */
     void
     update_active_region(const std::vector<unsigned int> &node_cells = {});
@@ -196,11 +181,6 @@ namespace impm
     /// sort); none when null.
     TimerOutput *timer = nullptr;
 
-    /// WCMPM: when set, update_stress gives sigma = -p(rho) I + 2 mu dev(D)
-    /// from this fluid's equation of state instead of the elastic rate
-    /// form.
-    const NewtonianFluid<dim> *fluid = nullptr;
-
     /// Interpolation = GIMP: when set, every transfer uses the uGIMP
     /// weights (seed 1 eq. 8, 10) instead of the cell's Q1 functions.
     const GIMPInterpolation<dim> *gimp = nullptr;
@@ -210,7 +190,7 @@ namespace impm
     double
     gimp_half_length(const double m) const
     {
-      return 0.5 * std::pow(m / material.density, 1. / dim);
+      return 0.5 * std::pow(m / reference_density, 1. / dim);
     }
 
     /// The GIMP weights of @p particle in cell @p c (of the CellTable
@@ -328,7 +308,14 @@ namespace impm
     const BackgroundGrid<dim> &grid;
     CellTable<dim>            &cells;
     MaterialPoints<dim>       &points;
-    const LinearElastic<dim>  &material;
+    /// The body's material (doc/architecture.md, "Material models"): the
+    /// stress pass calls the concrete model's inline update, picked here
+    /// once: the elastic rate form (seed 2 eq. 27-28) or, for a fluid, the
+    /// equation of state of WCMPM (seed 1 eq. 19-20, 24).
+    const MaterialModel<dim>  &model;
+    const LinearElastic<dim>  *elastic;
+    const NewtonianFluid<dim> *fluid;
+    const double               reference_density;
     const Tensor<1, dim>       gravity;
   };
 } // namespace impm

@@ -20,9 +20,6 @@ namespace impm
 {
   using namespace dealii;
 
-  template <int dim>
-  class Checkpoint;
-
   /// Which limit set the iMPM time step.
   enum class TimeStepLimit
   {
@@ -163,10 +160,14 @@ namespace impm
     /// Wall seconds per part of the step (this rank).
     double level_set_time = 0, pressure_time = 0, transfer_time = 0;
 
-  private:
-    // Reads and restores the step counters of the advected surface.
-    friend class Checkpoint<dim>;
+    /// The scalars a resumed run needs, by name, with the pressure
+    /// problem's (doc/checkpoint.md).
+    void
+    save(SavedState &state) const;
+    void
+    load(const SavedState &state);
 
+  private:
     /// The advected surface: eq. 35 with the new grid velocity over @p dt,
     /// reinitialisation, cell types.
     void

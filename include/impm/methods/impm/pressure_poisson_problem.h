@@ -8,6 +8,7 @@
 #include <deal.II/lac/trilinos_sparse_matrix.h>
 #include <deal.II/lac/trilinos_vector.h>
 
+#include <impm/checkpoint/saved_state.h>
 #include <impm/grid/background_grid.h>
 #include <impm/grid/cell_table.h>
 #include <impm/free_surface/level_set.h>
@@ -20,9 +21,6 @@
 namespace impm
 {
   using namespace dealii;
-
-  template <int dim>
-  class Checkpoint;
 
   /**
    * The cell-centred pressure Poisson problem of iMPM (seed 1 eq. 28-32,
@@ -103,6 +101,25 @@ namespace impm
     }
     std::function<double(unsigned int, int, double)> surface_pressure;
 
+    /**
+     * The ghost pressure p_G = (p_fs + (theta - 1) p_F) / theta (eq. 40) in
+     * air cell @p air next to fluid cell @p fluid (-1: the air behind a box
+     * face, theta = 1/2), with theta from the level set @p phi: what the
+     * nodal pressure gradient (eq. 44-51) reads across the free surface.
+     * The matrix holds the same substitution as T / theta on the diagonal
+     * and T p_fs / theta on the right (eq. 41); this is the one place eq. 40
+     * is evaluated outside it.
+     */
+    double
+    ghost_pressure(const unsigned int          fluid,
+                   const int                   air,
+                   const std::vector<double>  &phi) const
+    {
+      const double t = air < 0 ? 0.5 : theta(phi[fluid], phi[air]);
+      return (surface_pressure_at(fluid, air, t) + (t - 1) * pressure[fluid]) /
+             t;
+    }
+
     /// True if @p face of @p cell is a hanging face with fluid on both
     /// sides (then the consistent flux of the whole face is used); valid
     /// after solve() numbered the cells.
@@ -132,10 +149,19 @@ namespace impm
     unsigned int       n_setups          = 0;
     unsigned int       last_iterations   = 0;
 
+    /// The solve counters and timings, by name (doc/checkpoint.md).
+    void
+    save(SavedState &state) const;
+    void
+    load(const SavedState &state);
+
+    /// Forgets the AMG hierarchy and the fluid numbering it was built for:
+    /// the next solve sets it up anew, as a resumed run's first one does.
+    void
+    reset_preconditioner();
+
   private:
     // Drops the kept AMG hierarchy at a checkpoint, so that a resumed
-    // run, which builds a new one, continues identically.
-    friend class Checkpoint<dim>;
 
     [[noreturn]] void
     throw_not_converged(const int          n_cells,

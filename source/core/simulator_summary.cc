@@ -1,0 +1,64 @@
+// Simulator: the summary at the end of a run.
+#include <deal.II/base/mpi.h>
+
+#include <impm/core/simulator.h>
+
+#include <iomanip>
+
+namespace impm
+{
+  template <int dim>
+  void
+  Simulator<dim>::print_summary() const
+  {
+    const bool root = Utilities::MPI::this_mpi_process(communicator) == 0;
+    const TimeControl &time = *time_control;
+    if (root)
+      {
+        const double rate = particle_steps /
+                            std::max(stepping_wall_time, 1e-300) /
+                            Utilities::MPI::n_mpi_processes(communicator);
+        progress_stream << "impm: done, " << time.step << " steps in "
+                        << format_seconds(stepping_wall_time) << " ("
+                        << std::setprecision(4) << rate / 1e6
+                        << " million particle-steps/s per core)";
+        if (time.largest_dt > 0)
+          progress_stream << ", dt from " << std::setprecision(3)
+                          << time.smallest_dt << " to " << time.largest_dt
+                          << " s";
+        if (method->uses_critical_time_step())
+          progress_stream << ", " << std::setprecision(2)
+                          << 100 * time_step_wall_time /
+                               std::max(stepping_wall_time, 1e-300)
+                          << "% of it in the critical time step";
+        if (adaptive.n_adaptations > 0)
+          progress_stream << ", grid adapted or repartitioned "
+                          << adaptive.n_adaptations << " times ("
+                          << adaptive.n_split << " points split, "
+                          << adaptive.n_merged << " merged away; "
+                          << grid.get_triangulation().n_global_active_cells()
+                          << " cells at the end)";
+        if (points.n_removed() > 0)
+          progress_stream << ", " << points.n_removed()
+                          << " material points left through open boundaries";
+        progress_stream << std::endl;
+      }
+    method->print_summary(progress_stream, time.step, stepping_wall_time);
+    if (root && checkpoint.n_written > 0)
+      progress_stream << "impm: " << checkpoint.n_written
+                      << " checkpoints written to "
+                      << parameters.output_directory << "/checkpoint, the last "
+                      << std::setprecision(3) << checkpoint.last_size / 1e6
+                      << " MB in " << format_seconds(checkpoint.last_write_time)
+                      << std::endl;
+    // Where the time went (collective: min, mean and max over the ranks).
+    timer.print_wall_time_statistics(communicator);
+  }
+
+#define IMPM_INSTANTIATE(dim) \
+  template void Simulator<dim>::print_summary() const;
+  IMPM_INSTANTIATE(1)
+  IMPM_INSTANTIATE(2)
+  IMPM_INSTANTIATE(3)
+#undef IMPM_INSTANTIATE
+} // namespace impm

@@ -1,0 +1,131 @@
+#include <deal.II/base/utilities.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/core/time_control.h>
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+namespace impm
+{
+  std::string
+  format_seconds(const double s)
+  {
+    std::ostringstream out;
+    out << std::fixed << std::setprecision(s < 10 ? 1 : 0);
+    if (s < 120)
+      out << s << " s";
+    else if (s < 7200)
+      out << s / 60 << " min";
+    else
+      out << s / 3600 << " h";
+    return out.str();
+  }
+
+  TimeControl::TimeControl(const double end_time, const double output_interval)
+      : end_time(end_time)
+      , output_interval(output_interval)
+      , tolerance(1e-12 * end_time)
+  {}
+
+  double
+  TimeControl::choose_time_step(const double size)
+  {
+    dt = std::min(size, end_time - time);
+    if (dt == size)
+      {
+        smallest_dt = std::min(smallest_dt, dt);
+        largest_dt  = std::max(largest_dt, dt);
+      }
+    if (!(dt > 0) || !std::isfinite(dt) || time + dt == time)
+      throw RunFailure(
+        "the time step dt = " + dealii::Utilities::to_string(dt) +
+        " at time " + dealii::Utilities::to_string(time) + " (step " +
+        std::to_string(step) +
+        ") is not positive, finite and large enough to advance time: "
+        "the run has become unstable; lower the CFL number.");
+    return dt;
+  }
+
+  void
+  TimeControl::set_taken_time_step(const double taken)
+  {
+    if (taken != dt)
+      smallest_dt = std::min(smallest_dt, taken);
+    dt = taken;
+  }
+
+  void
+  TimeControl::advance()
+  {
+    time += dt;
+    ++step;
+  }
+
+  void
+  TimeControl::schedule_next_output()
+  {
+    while (next_output <= time + tolerance)
+      next_output += output_interval;
+  }
+
+  void
+  TimeControl::start_progress()
+  {
+    next_progress_time = 0.05 * end_time;
+    while (next_progress_time <= time)
+      next_progress_time += 0.05 * end_time;
+    last_progress_wall = 0;
+  }
+
+  void
+  TimeControl::print_progress(std::ostream            &out,
+                              const bool               live,
+                              const double             wall_time,
+                              const std::string       &solver_iterations,
+                              const unsigned long long n_particles,
+                              const unsigned long long n_cells)
+  {
+    if (!((live && wall_time - last_progress_wall > 0.2) ||
+          (!live && time >= next_progress_time) || finished()))
+      return;
+    const double       left = wall_time * (end_time - time) / std::max(time, 1e-300);
+    std::ostringstream line;
+    line << "step " << step << "  t = " << std::setprecision(4) << time << " / "
+         << end_time << " s  dt = " << std::setprecision(3) << dt
+         << "  solver it. " << solver_iterations << "  particles "
+         << n_particles << "  cells " << n_cells << "  wall "
+         << format_seconds(wall_time) << "  left " << format_seconds(left);
+    if (live)
+      out << '\r' << line.str() << "   " << std::flush;
+    else
+      out << line.str() << std::endl;
+    last_progress_wall = wall_time;
+    while (next_progress_time <= time)
+      next_progress_time += 0.05 * end_time;
+  }
+
+  void
+  TimeControl::save(SavedState &state) const
+  {
+    state.set("time", time);
+    state.set("step", double(step));
+    state.set("dt", dt);
+    state.set("next_output", next_output);
+    state.set("smallest_dt", smallest_dt);
+    state.set("largest_dt", largest_dt);
+  }
+
+  void
+  TimeControl::load(const SavedState &state)
+  {
+    time        = state.get("time");
+    step        = static_cast<unsigned long long>(state.get("step"));
+    dt          = state.get("dt");
+    next_output = state.get("next_output");
+    // smallest_dt is infinite before the first full step.
+    smallest_dt = state.get_vector("smallest_dt").at(0);
+    largest_dt  = state.get("largest_dt");
+  }
+} // namespace impm

@@ -1,0 +1,70 @@
+#include <impm/materials/linear_elastic.h>
+#include <impm/methods/explicit/explicit_solid.h>
+
+namespace impm
+{
+  namespace Methods
+  {
+    template <int dim>
+    ExplicitSolid<dim>::ExplicitSolid(const Scene<dim> &scene)
+        : Interface<dim>(scene)
+    {
+      // The formula's per-cell sums come with the step's first P2G.
+      if (scene.time_stepping.fixed_time_step == 0)
+        this->mpm.time_step_sums = &scene.time_stepping;
+    }
+
+    template <int dim>
+    std::string
+    ExplicitSolid<dim>::description() const
+    {
+      return "explicit MPM (" +
+             stress_update_scheme_name(this->scene.time_stepping.scheme) + ")";
+    }
+
+    template <int dim>
+    double
+    ExplicitSolid<dim>::stable_time_step()
+    {
+      TimerOutput::Scope phase(this->scene.timer, "time step");
+      auto &mpm = this->mpm;
+      return this->scene.time_stepping.time_step(
+        this->scene.grid,
+        this->scene.points,
+        this->scene.material,
+        mpm.moving_mesh_started ? &mpm.displacement : nullptr,
+        /*use_collected_sums=*/true);
+    }
+
+    template <int dim>
+    double
+    ExplicitSolid<dim>::step(const std::function<double()> &choose_time_step,
+                             const double                   time)
+    {
+      return this->mpm.step(this->scene.time_stepping.scheme,
+                            choose_time_step,
+                            time);
+    }
+
+    template <int dim>
+    bool
+    ExplicitSolid<dim>::uses_critical_time_step() const
+    {
+      return this->scene.time_stepping.fixed_time_step == 0;
+    }
+
+    template <int dim>
+    void
+    ExplicitSolid<dim>::fill_state(SimulationState<dim> &state) const
+    {
+      Interface<dim>::fill_state(state);
+      // The strain energy of the elastic law.
+      state.material =
+        dynamic_cast<const LinearElastic<dim> *>(&this->scene.material);
+    }
+
+    template class ExplicitSolid<1>;
+    template class ExplicitSolid<2>;
+    template class ExplicitSolid<3>;
+  } // namespace Methods
+} // namespace impm

@@ -1,0 +1,266 @@
+// IncompressibleMPM: the velocity extrapolation (seed 1 section 4.4), the
+// PIC/FLIP blend (eq. 54-55) and the RK3-TVD positions (section 6).
+#include <deal.II/base/geometry_info.h>
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/timer.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/methods/impm/incompressible_mpm.h>
+#include <impm/particles/particle_properties.h>
+#include <impm/core/phase_timer.h>
+#include <impm/particles/shape_functions.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <optional>
+#include <sstream>
+
+namespace impm
+{
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::extrapolate_velocity(const bool into_air)
+  {
+    constexpr unsigned int n_vertices = 1u << dim;
+    Vector                &v          = mpm.velocity_new;
+    const Vector          &m          = mpm.mass;
+
+    // Fluid nodes: the vertices of fluid cells.
+    zero_in_region(fluid_node);
+    for (const unsigned int c : level_set.owned_region)
+      if (level_set.type[c] == CellType::fluid)
+        for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+          for (unsigned int d = 0; d < dim; ++d)
+            fluid_node(cell_dofs[c][vertex][d]) = 1;
+    fluid_node.compress(VectorOperation::max);
+    fluid_node.update_ghost_values();
+
+    // Two passes of constant extrapolation, each from the nodes of a cell
+    // that are sources into the others: first from the fluid nodes into the
+    // air nodes next to them (the decoupled free-surface scheme of section
+    // 4.4: the velocity just outside the surface is that just inside), then
+    // from the nodes with mass into those without (the RK3 stages may
+    // reach them).
+    for (unsigned int pass = into_air ? 0 : 1; pass < 2; ++pass)
+      {
+        const auto is_source = [&](const types::global_dof_index i) {
+          return pass == 0 ? fluid_node(i) > 0 : m(i) > 0;
+        };
+        zero_in_region(gradient); // scratch: sums
+        zero_in_region(weight);   // scratch: counts
+        for (const unsigned int c : level_set.owned_region)
+          {
+            unsigned int n_sources = 0;
+            for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+              n_sources += is_source(cell_dofs[c][vertex][0]);
+            if (n_sources == 0 || n_sources == n_vertices)
+              continue;
+            for (unsigned int d = 0; d < dim; ++d)
+              {
+                double mean = 0;
+                for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+                  if (is_source(cell_dofs[c][vertex][d]))
+                    mean += v(cell_dofs[c][vertex][d]);
+                mean /= n_sources;
+                for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+                  if (!is_source(cell_dofs[c][vertex][d]))
+                    {
+                      gradient(cell_dofs[c][vertex][d]) += mean;
+                      weight(cell_dofs[c][vertex][d]) += 1;
+                    }
+              }
+          }
+        gradient.compress(VectorOperation::add);
+        weight.compress(VectorOperation::add);
+        v.zero_out_ghost_values();
+        for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
+          if (const unsigned int k = mpm.active_dofs()[a];
+              weight.local_element(k) > 0 &&
+              (pass == 0 ? !(fluid_node.local_element(k) > 0)
+                         : !(m.local_element(k) > 0) &&
+                             !(fluid_node.local_element(k) > 0)))
+            v.local_element(k) =
+              gradient.local_element(k) / weight.local_element(k);
+        v.update_ghost_values();
+      }
+    v.zero_out_ghost_values();
+    grid.local_velocity_constraints.distribute(v);
+    v.update_ghost_values();
+  }
+
+  template <int dim>
+  Tensor<1, dim>
+  IncompressibleMPM<dim>::velocity_at(const unsigned int c,
+                                      const Point<dim>  &x) const
+  {
+    const int                              found = table.find_near(c, x);
+    const unsigned int                     k     = found >= 0 ? found : c;
+    std::array<std::array<double, 2>, dim> w;
+    for (unsigned int d = 0; d < dim; ++d)
+      {
+        // Outside the neighbourhood: the nearest point of the own cell.
+        const double xi =
+          std::min(1.,
+                   std::max(0.,
+                            (x[d] - table.lower[k][d]) / table.extents[k][d]));
+        w[d] = {{1 - xi, xi}};
+      }
+    Tensor<1, dim> u;
+    for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
+      {
+        double N = 1;
+        for (unsigned int d = 0; d < dim; ++d)
+          N *= w[d][(vertex >> d) & 1];
+        for (unsigned int d = 0; d < dim; ++d)
+          u[d] += N * mpm.velocity_new(cell_dofs[k][vertex][d]);
+      }
+    return u;
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::grid_to_particles(const double dt)
+  {
+    using Props                       = ParticleProperties<dim>;
+    constexpr unsigned int n_vertices = 1u << dim;
+    const bool             viscous    = fluid.viscosity > 0;
+    const double           chi        = pic_fraction;
+    Q1Shape<dim>           shape;
+
+    double largest_increment = 0; // |sum N (v^{n+1} - v^n)|^2
+    double largest_move      = 0; // |x^{n+1} - x^n|_d / h_d, in cells
+
+    // Walls the points must not cross (the RK3 stages may overshoot by
+    // round-off): every face but open and free ones.
+    std::array<bool, 2 * dim> closed;
+    for (unsigned int f = 0; f < 2 * dim; ++f)
+      closed[f] = !pressure_problem.air_behind(f);
+
+    for (const unsigned int c : mpm.occupied_cells())
+      {
+        const auto             &cell = table.cells[c];
+        std::array<double, dim> inverse_h;
+        for (unsigned int d = 0; d < dim; ++d)
+          inverse_h[d] = 1. / table.extents[c][d];
+        std::array<std::array<double, dim>, n_vertices> v_new, dv;
+        for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+          for (unsigned int d = 0; d < dim; ++d)
+            {
+              const auto i     = cell_dofs[c][vertex][d];
+              v_new[vertex][d] = mpm.velocity_new(i);
+              dv[vertex][d]    = v_new[vertex][d] - mpm.velocity_old(i);
+            }
+        const double p_cell = level_set.type[c] == CellType::fluid
+                                ? pressure_problem.pressure[c]
+                                : 0.;
+        for (auto &particle : points.handler.particles_in_cell(cell))
+          {
+            ArrayView<double> props = particle.get_properties();
+            Tensor<1, dim>    v_grid, increment;
+            Tensor<2, dim>    velocity_gradient;
+            if (mpm.gimp != nullptr)
+              {
+                const auto &gimp_weights = mpm.evaluate_gimp(c, particle);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int d = 0; d < dim; ++d)
+                    {
+                      const auto   i = gimp_weights.dofs[k][d];
+                      const double v = mpm.velocity_new(i);
+                      v_grid[d] += gimp_weights.value[k] * v;
+                      increment[d] +=
+                        gimp_weights.value[k] * (v - mpm.velocity_old(i));
+                      if (viscous)
+                        for (unsigned int e = 0; e < dim; ++e)
+                          velocity_gradient[d][e] +=
+                            v * gimp_weights.gradient[k][e];
+                    }
+              }
+            else
+              {
+                shape.evaluate(particle.get_reference_location(), inverse_h);
+                for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
+                  for (unsigned int d = 0; d < dim; ++d)
+                    {
+                      v_grid[d] += shape.value[vertex] * v_new[vertex][d];
+                      increment[d] += shape.value[vertex] * dv[vertex][d];
+                      if (viscous)
+                        for (unsigned int e = 0; e < dim; ++e)
+                          velocity_gradient[d][e] +=
+                            v_new[vertex][d] * shape.gradient[e][vertex];
+                    }
+              }
+            // PIC/FLIP blend (eq. 54-55).
+            for (unsigned int d = 0; d < dim; ++d)
+              props[Props::velocity + d] =
+                chi * v_grid[d] +
+                (1 - chi) * (props[Props::velocity + d] + increment[d]);
+            largest_increment =
+              std::max(largest_increment, increment.norm_square());
+
+            // RK3-TVD in the (frozen) new grid velocity.
+            const Point<dim> x0 = particle.get_location();
+            const Point<dim> x1 = x0 + dt * v_grid;
+            const Point<dim> x2 =
+              0.75 * x0 + 0.25 * (x1 + dt * velocity_at(c, x1));
+            Point<dim> x =
+              (1. / 3.) * x0 + (2. / 3.) * (x2 + dt * velocity_at(c, x2));
+            for (unsigned int d = 0; d < dim; ++d)
+              {
+                if (closed[2 * d] && x[d] < grid.lower_corner[d])
+                  x[d] = grid.lower_corner[d];
+                if (closed[2 * d + 1] && x[d] > grid.upper_corner[d])
+                  x[d] = grid.upper_corner[d];
+              }
+            for (unsigned int d = 0; d < dim; ++d)
+              largest_move =
+                std::max(largest_move, std::abs(x[d] - x0[d]) * inverse_h[d]);
+            particle.set_location(x);
+
+            // sigma = s - p I (eq. 24; only s enters the internal force).
+            SymmetricTensor<2, dim> sigma;
+            if (viscous)
+              sigma = fluid.deviatoric_stress(symmetrize(velocity_gradient));
+            for (unsigned int d = 0; d < dim; ++d)
+              sigma[d][d] -= p_cell;
+            write_symmetric_tensor(sigma, &props[Props::stress]);
+          }
+      }
+    // The largest acceleration of a point in this step, pressure included:
+    // the next step's advective limit uses it (at least |g|).
+    largest_acceleration =
+      std::sqrt(Utilities::MPI::max(largest_increment, table.communicator)) /
+      dt;
+    // A point that crosses more than a cell per step has outrun the grid
+    // (the RK3 stages and the sort look one cell away): the step is beyond
+    // a stability limit, typically a fixed one. The margin is round-off: a
+    // body falling from rest at CFL 0.5 moves g dt^2 = 2 CFL h, exactly one
+    // cell, in its first step (the advective limit counts a dt^2 / 2, the
+    // update a dt^2), and RK3 lands it a few ulp beyond.
+    largest_move = Utilities::MPI::max(largest_move, table.communicator);
+    if (largest_move > 1 + 1e-9)
+      {
+        std::ostringstream moved;
+        moved << std::setprecision(3) << largest_move;
+        throw RunFailure(
+          "a material point moved " + moved.str() +
+          " cells in one step of dt = " + Utilities::to_string(dt) +
+          " s: the step is beyond a stability limit of iMPM (advection, "
+          "viscosity or capillary waves; the run's last line names the limits) "
+          "and the flow has become unstable; lower Time stepping/Fixed time "
+          "step or the CFL number.");
+      }
+  }
+
+  // The class is instantiated in incompressible_mpm.cc; these are its
+  // members defined here.
+#define IMPM_INSTANTIATE(dim) \
+  template void IncompressibleMPM<dim>::extrapolate_velocity(const bool); \
+  template Tensor<1, dim> IncompressibleMPM<dim>::velocity_at(const unsigned int, const Point<dim> &) const; \
+  template void IncompressibleMPM<dim>::grid_to_particles(const double);
+  IMPM_INSTANTIATE(1)
+  IMPM_INSTANTIATE(2)
+  IMPM_INSTANTIATE(3)
+#undef IMPM_INSTANTIATE
+} // namespace impm

@@ -1,0 +1,251 @@
+#include <deal.II/base/mpi.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/methods/impm/incompressible.h>
+
+#include <iomanip>
+
+namespace impm
+{
+  namespace Methods
+  {
+    template <int dim>
+    Incompressible<dim>::Incompressible(const Scene<dim> &scene,
+                                        ParameterHandler &prm)
+        : Interface<dim>(scene)
+        , impm(scene.grid,
+               scene.points,
+               this->mpm,
+               dynamic_cast<const NewtonianFluid<dim> &>(scene.material),
+               scene.gravity,
+               scene.cells,
+               scene.level_set)
+    {
+      impm.parse_parameters(prm);
+      if (scene.time_stepping.fixed_time_step == 0)
+        impm.shorten_to_cfl = scene.time_stepping.cfl_number;
+      if (impm.advected_surface && scene.grid.static_refinement_levels > 0)
+        throw InputError(
+          "Incompressible/Free surface = advected level set needs a grid "
+          "without hanging nodes (its WENO stencils are uniform): Grid/"
+          "Static refinement/Levels must be 0, not " +
+          std::to_string(scene.grid.static_refinement_levels) + ".");
+      if (impm.advected_surface && scene.adaptive.enabled)
+        throw InputError(
+          "Incompressible/Free surface = advected level set needs a grid "
+          "without hanging nodes (its WENO stencils are uniform): Grid/"
+          "Adaptive refinement/Enabled must be false.");
+    }
+
+    template <int dim>
+    void
+    Incompressible<dim>::update_free_surface()
+    {
+      impm.update_free_surface();
+    }
+
+    template <int dim>
+    void
+    Incompressible<dim>::update_cell_fields()
+    {
+      auto &cells = this->scene.cells;
+      cells.update(this->scene.grid.get_triangulation());
+      if (this->scene.points.gimp)
+        this->scene.gimp.update(cells, this->scene.grid);
+      // The advected surface must not be rebuilt from the points.
+      impm.update_free_surface();
+      if (impm.pressure_problem.pressure.size() != cells.n_cells())
+        impm.pressure_problem.pressure.assign(cells.n_cells(), 0.);
+    }
+
+    template <int dim>
+    void
+    Incompressible<dim>::after_grid_change()
+    {
+      if (!impm.advected_surface)
+        return;
+      auto &cells     = this->scene.cells;
+      auto &level_set = this->scene.level_set;
+      cells.update(this->scene.grid.get_triangulation());
+      cells.exchange_to_ghosts(level_set.phi);
+      level_set.type.resize(cells.n_cells());
+      for (unsigned int c = 0; c < cells.n_cells(); ++c)
+        level_set.type[c] =
+          level_set.phi[c] < 0 ? CellType::fluid : CellType::air;
+    }
+
+    template <int dim>
+    std::vector<std::vector<double> *>
+    Incompressible<dim>::transferred_cell_fields()
+    {
+      std::vector<std::vector<double> *> fields = {
+        &impm.pressure_problem.pressure};
+      // The advected surface is state, not rebuilt from the points: it
+      // moves with its cells when the ranks are repartitioned.
+      if (impm.advected_surface)
+        fields.push_back(&this->scene.level_set.phi);
+      return fields;
+    }
+
+    template <int dim>
+    double
+    Incompressible<dim>::stable_time_step()
+    {
+      const auto   &time_stepping = this->scene.time_stepping;
+      TimeStepLimit limit         = TimeStepLimit::fixed;
+      const double  dt =
+        time_stepping.fixed_time_step > 0 ?
+           time_stepping.fixed_time_step :
+           impm.stable_time_step(time_stepping.cfl_number,
+                                time_stepping.maximum_time_step,
+                                limit);
+      ++limit_counts[static_cast<unsigned int>(limit)];
+      return dt;
+    }
+
+    template <int dim>
+    double
+    Incompressible<dim>::step(const std::function<double()> &choose_time_step,
+                              const double                   time)
+    {
+      if (this->scene.points.gimp) // the node lattice, rebuilt if the grid
+                                   // changed
+        {
+          this->scene.cells.update(this->scene.grid.get_triangulation());
+          this->scene.gimp.update(this->scene.cells, this->scene.grid);
+        }
+      return impm.step(choose_time_step, time);
+    }
+
+    template <int dim>
+    void
+    Incompressible<dim>::fill_state(SimulationState<dim> &state) const
+    {
+      Interface<dim>::fill_state(state);
+      state.cells               = &this->scene.cells;
+      state.level_set           = &this->scene.level_set;
+      state.pressure            = &impm.pressure_problem.pressure;
+      state.pressure_iterations = impm.pressure_problem.last_iterations;
+      state.divergence_ratio    = impm.last_divergence_ratio;
+    }
+
+    template <int dim>
+    void
+    Incompressible<dim>::print_summary(std::ostream            &out,
+                                       const unsigned long long n_steps,
+                                       const double stepping_wall_time) const
+    {
+      const MPI_Comm communicator = this->scene.grid.communicator;
+      const auto    &pp           = impm.pressure_problem;
+      const double   assembly = Utilities::MPI::max(pp.assembly_time, communicator);
+      const double   setup    = Utilities::MPI::max(pp.setup_time, communicator);
+      const double   cg       = Utilities::MPI::max(pp.cg_time, communicator);
+      const double   level_set_wall =
+        Utilities::MPI::max(impm.level_set_time, communicator);
+      if (Utilities::MPI::this_mpi_process(communicator) != 0)
+        return;
+      const double per_cell = 1e6 / std::max<double>(pp.total_fluid_cells, 1);
+      out << "impm: pressure solve: " << pp.n_solves << " solves of "
+          << std::setprecision(3)
+          << pp.total_fluid_cells / std::max(pp.n_solves, 1u)
+          << " fluid cells on average, "
+          << static_cast<double>(pp.total_iterations) /
+               std::max(pp.n_solves, 1u)
+          << " CG iterations on average, " << (assembly + setup + cg) * per_cell
+          << " us per fluid cell (assembly " << assembly * per_cell
+          << ", preconditioner " << setup * per_cell << ", CG " << cg * per_cell
+          << "), preconditioner set up " << pp.n_setups << " times; level set "
+          << level_set_wall * per_cell << " us per fluid cell; "
+          << std::setprecision(2)
+          << 100 * (assembly + setup + cg) /
+               std::max(stepping_wall_time, 1e-300)
+          << "% of the run in the pressure solve. Time step limited by";
+      if (impm.n_shortened_steps > 0)
+        out << " (" << impm.n_shortened_steps
+            << " shortened after the pressure solve, where "
+               "points would cross more than a cell)";
+      const unsigned long long steps = std::max<unsigned long long>(n_steps, 1);
+      bool                     first = true;
+      for (unsigned int l = 0; l < limit_counts.size(); ++l)
+        if (limit_counts[l] > 0)
+          {
+            out << (first ? " " : ", ")
+                << time_step_limit_name(static_cast<TimeStepLimit>(l)) << " in "
+                << std::setprecision(3) << 100. * limit_counts[l] / steps
+                << "%";
+            first = false;
+          }
+      out << " of the steps. Interior divergence after the "
+             "correction / before: mean "
+          << std::setprecision(3)
+          << impm.divergence_ratio_sum / std::max(impm.n_divergence_ratios, 1u)
+          << ", largest " << impm.divergence_ratio_max << "." << std::endl;
+    }
+
+    template <int dim>
+    void
+    Incompressible<dim>::save(SavedState &state) const
+    {
+      Interface<dim>::save(state);
+      impm.save(state);
+      std::vector<double> counts;
+      for (const auto c : limit_counts)
+        counts.push_back(double(c));
+      state.set("limit_counts", counts);
+    }
+
+    template <int dim>
+    void
+    Incompressible<dim>::load(const SavedState &state)
+    {
+      Interface<dim>::load(state);
+      impm.load(state);
+      const auto &counts = state.get_vector("limit_counts");
+      for (unsigned int i = 0; i < limit_counts.size() && i < counts.size();
+           ++i)
+        limit_counts[i] = static_cast<unsigned long long>(counts[i]);
+    }
+
+    template <int dim>
+    std::vector<std::vector<double>>
+    Incompressible<dim>::save_cell_fields() const
+    {
+      // The pressure is the next solve's initial guess, phi and the cell
+      // types the advected surface.
+      const unsigned int n_cells =
+        this->scene.grid.get_triangulation().n_active_cells();
+      const auto &p         = impm.pressure_problem.pressure;
+      const auto &level_set = this->scene.level_set;
+      std::vector<std::vector<double>> fields(3,
+                                              std::vector<double>(n_cells, 0.));
+      for (unsigned int c = 0; c < n_cells && c < p.size(); ++c)
+        fields[0][c] = p[c];
+      for (unsigned int c = 0; c < n_cells && c < level_set.phi.size(); ++c)
+        fields[1][c] = level_set.phi[c];
+      for (unsigned int c = 0; c < n_cells && c < level_set.type.size(); ++c)
+        fields[2][c] = static_cast<double>(level_set.type[c]);
+      return fields;
+    }
+
+    template <int dim>
+    void
+    Incompressible<dim>::load_cell_fields(
+      const std::vector<std::vector<double>> &fields)
+    {
+      AssertDimension(fields.size(), 3);
+      const unsigned int n_cells =
+        this->scene.grid.get_triangulation().n_active_cells();
+      auto &level_set                = this->scene.level_set;
+      impm.pressure_problem.pressure = fields[0];
+      level_set.phi                  = fields[1];
+      level_set.type.resize(n_cells);
+      for (unsigned int c = 0; c < n_cells; ++c)
+        level_set.type[c] =
+          fields[2][c] > 0.5 ? CellType::fluid : CellType::air;
+    }
+
+    template class Incompressible<1>;
+    template class Incompressible<2>;
+    template class Incompressible<3>;
+  } // namespace Methods
+} // namespace impm

@@ -1,0 +1,147 @@
+// IncompressibleMPM: the time step (advective, viscous and capillary limits)
+// and its shortening after the pressure solve.
+#include <deal.II/base/geometry_info.h>
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/timer.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/methods/impm/incompressible_mpm.h>
+#include <impm/particles/particle_properties.h>
+#include <impm/core/phase_timer.h>
+#include <impm/particles/shape_functions.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <optional>
+#include <sstream>
+
+namespace impm
+{
+  template <int dim>
+  double
+  IncompressibleMPM<dim>::stable_time_step(const double   cfl,
+                                           const double   maximum,
+                                           TimeStepLimit &limit) const
+  {
+    using Props = ParticleProperties<dim>;
+    // The acceleration: |g|, or the last step's largest, whichever is more
+    // (at a dam break's foot the pressure accelerates the water at ~2 g).
+    const double g      = std::max(gravity.norm(), largest_acceleration);
+    double       dt_adv = std::numeric_limits<double>::infinity();
+    double       h_min  = std::numeric_limits<double>::infinity();
+    for (const unsigned int c : mpm.occupied_cells())
+      {
+        const auto &cell = table.cells[c];
+        double      v2   = 0;
+        for (const auto &particle : points.handler.particles_in_cell(cell))
+          {
+            const auto props = particle.get_properties();
+            double     s     = 0;
+            for (unsigned int d = 0; d < dim; ++d)
+              s += props[Props::velocity + d] * props[Props::velocity + d];
+            v2 = std::max(v2, s);
+          }
+        const double h =
+          *std::min_element(table.extents[c].begin(), table.extents[c].end());
+        h_min          = std::min(h_min, h);
+        const double v = std::sqrt(v2);
+        const double dt =
+          g > 0
+            ? (std::sqrt(v2 + 2 * g * cfl * h) - v) / g
+            : (v > 0 ? cfl * h / v : std::numeric_limits<double>::infinity());
+        dt_adv = std::min(dt_adv, dt);
+      }
+    dt_adv                    = Utilities::MPI::min(dt_adv, grid.communicator);
+    h_min                     = Utilities::MPI::min(h_min, grid.communicator);
+    const double dt_viscous   = cfl * fluid.viscous_time_step(h_min);
+    const double dt_capillary = cfl * fluid.capillary_time_step(h_min);
+    double       dt           = dt_adv;
+    limit                     = TimeStepLimit::advection;
+    if (dt_viscous < dt)
+      dt = dt_viscous, limit = TimeStepLimit::viscosity;
+    if (dt_capillary < dt)
+      dt = dt_capillary, limit = TimeStepLimit::capillary;
+    if (maximum > 0 && maximum < dt)
+      dt = maximum, limit = TimeStepLimit::maximum;
+    return dt;
+  }
+
+  template <int dim>
+  double
+  IncompressibleMPM<dim>::shorten_step(const double dt)
+  {
+    if (!(shorten_to_cfl > 0))
+      return dt;
+    Vector &v = mpm.velocity_new;
+    // The Q1 velocity at a point of a cell is a convex combination of the
+    // cell's vertex values, so the vertices bound it: in almost every step
+    // this cheap bound shows that no point crosses a cell, and the points
+    // need not be visited.
+    double bound = 0;
+    for (const unsigned int c : mpm.occupied_cells())
+      for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
+        for (unsigned int d = 0; d < dim; ++d)
+          bound = std::max(bound,
+                           std::abs(v(cell_dofs[c][vertex][d])) /
+                             table.extents[c][d]);
+    bound = Utilities::MPI::max(bound, table.communicator);
+    if (!(bound * dt > 1))
+      return dt;
+    // The largest |v_d^{n+1}(x_p)| / h_d of the grid velocity at the
+    // points: the cells per second they will move. (A node's own velocity
+    // is no measure: one with a tiny mass may be far off, and the points
+    // near it hardly see it.)
+    double speed = 0;
+    for (const unsigned int c : mpm.occupied_cells())
+      for (const auto &particle :
+           points.handler.particles_in_cell(table.cells[c]))
+        {
+          const Tensor<1, dim> u = velocity_at(c, particle.get_location());
+          for (unsigned int d = 0; d < dim; ++d)
+            speed = std::max(speed, std::abs(u[d]) / table.extents[c][d]);
+        }
+    speed = Utilities::MPI::max(speed, table.communicator);
+    if (!(speed * dt > 1))
+      return dt;
+    // Ten cells is no longer an underestimated acceleration but a flow that
+    // has blown up within the step.
+    if (!(speed * dt <= 10))
+      {
+        std::ostringstream moved;
+        moved << std::setprecision(3) << speed * dt;
+        throw RunFailure(
+          "after the pressure solve the grid velocity would carry material "
+          "points across " +
+          moved.str() + " cells in the step of dt = " +
+          Utilities::to_string(dt) + " s (the step was chosen for " +
+          Utilities::to_string(shorten_to_cfl) +
+          "): the pressure has blown up and the flow is unstable.");
+      }
+    // v^{n+1} - v^n is linear in dt (gravity, viscous force, and the
+    // pressure of (rho / dt) div v*, up to the correction of div v^n).
+    const double ratio = shorten_to_cfl / (speed * dt);
+    v.zero_out_ghost_values();
+    for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
+      if (const unsigned int k = mpm.active_dofs()[a];
+          mpm.mass.local_element(k) > 0)
+        v.local_element(k) =
+          mpm.velocity_old.local_element(k) +
+          ratio * (v.local_element(k) - mpm.velocity_old.local_element(k));
+    grid.local_velocity_constraints.distribute(v);
+    v.update_ghost_values();
+    ++n_shortened_steps;
+    return ratio * dt;
+  }
+
+  // The class is instantiated in incompressible_mpm.cc; these are its
+  // members defined here.
+#define IMPM_INSTANTIATE(dim) \
+  template double IncompressibleMPM<dim>::stable_time_step(const double, const double, TimeStepLimit &) const; \
+  template double IncompressibleMPM<dim>::shorten_step(const double);
+  IMPM_INSTANTIATE(1)
+  IMPM_INSTANTIATE(2)
+  IMPM_INSTANTIATE(3)
+#undef IMPM_INSTANTIATE
+} // namespace impm

@@ -1,0 +1,122 @@
+#include <impm/methods/wcmpm/weakly_compressible.h>
+#include <impm/particles/particle_properties.h>
+
+namespace impm
+{
+  namespace Methods
+  {
+    template <int dim>
+    WeaklyCompressible<dim>::WeaklyCompressible(const Scene<dim> &scene)
+        : Interface<dim>(scene)
+        , fluid(dynamic_cast<const NewtonianFluid<dim> &>(scene.material))
+    {
+      if (scene.time_stepping.fixed_time_step == 0)
+        this->mpm.time_step_sums = &scene.time_stepping;
+    }
+
+    template <int dim>
+    std::string
+    WeaklyCompressible<dim>::description() const
+    {
+      return "WCMPM (" +
+             stress_update_scheme_name(this->scene.time_stepping.scheme) + ")";
+    }
+
+    template <int dim>
+    void
+    WeaklyCompressible<dim>::update_free_surface()
+    {
+      this->scene.level_set.compute(this->scene.cells, this->scene.points);
+    }
+
+    template <int dim>
+    void
+    WeaklyCompressible<dim>::update_cell_fields()
+    {
+      auto &cells  = this->scene.cells;
+      auto &points = this->scene.points;
+      cells.update(this->scene.grid.get_triangulation());
+      if (points.gimp)
+        this->scene.gimp.update(cells, this->scene.grid);
+      update_free_surface();
+      using Props = ParticleProperties<dim>;
+      cell_pressure.assign(cells.n_cells(), 0.);
+      for (const unsigned int c : cells.owned_cells)
+        {
+          const auto &cell = cells.cells[c];
+          const auto  n    = points.handler.n_particles_in_cell(cell);
+          if (n == 0)
+            continue;
+          double sum = 0;
+          for (const auto &particle : points.handler.particles_in_cell(cell))
+            sum -= trace(read_symmetric_tensor<dim>(
+                     &particle.get_properties()[Props::stress])) /
+                   dim;
+          cell_pressure[c] = sum / n;
+        }
+      cells.exchange_to_ghosts(cell_pressure);
+    }
+
+    template <int dim>
+    double
+    WeaklyCompressible<dim>::stable_time_step()
+    {
+      const auto &scene = this->scene;
+      double      dt    = 0;
+      {
+        TimerOutput::Scope phase(scene.timer, "time step");
+        dt = scene.time_stepping.time_step(scene.grid,
+                                           scene.points,
+                                           scene.material,
+                                           this->mpm.moving_mesh_started ?
+                                             &this->mpm.displacement :
+                                             nullptr,
+                                           /*use_collected_sums=*/true);
+      }
+      if (scene.time_stepping.fixed_time_step == 0)
+        dt = std::min(dt,
+                      scene.time_stepping.cfl_number *
+                        fluid.viscous_time_step(
+                          scene.adaptive.finest_cell_size(scene.grid)));
+      return dt;
+    }
+
+    template <int dim>
+    double
+    WeaklyCompressible<dim>::step(
+      const std::function<double()> &choose_time_step,
+      const double                   time)
+    {
+      if (this->scene.points.gimp) // the node lattice, rebuilt if the grid
+                                   // changed
+        {
+          this->scene.cells.update(this->scene.grid.get_triangulation());
+          this->scene.gimp.update(this->scene.cells, this->scene.grid);
+        }
+      return this->mpm.step(this->scene.time_stepping.scheme,
+                            choose_time_step,
+                            time);
+    }
+
+    template <int dim>
+    bool
+    WeaklyCompressible<dim>::uses_critical_time_step() const
+    {
+      return this->scene.time_stepping.fixed_time_step == 0;
+    }
+
+    template <int dim>
+    void
+    WeaklyCompressible<dim>::fill_state(SimulationState<dim> &state) const
+    {
+      Interface<dim>::fill_state(state);
+      state.cells     = &this->scene.cells;
+      state.level_set = &this->scene.level_set;
+      state.pressure  = &cell_pressure;
+    }
+
+    template class WeaklyCompressible<1>;
+    template class WeaklyCompressible<2>;
+    template class WeaklyCompressible<3>;
+  } // namespace Methods
+} // namespace impm
