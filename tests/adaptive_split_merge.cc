@@ -77,13 +77,54 @@ compare(const std::string &what,
           << std::endl;
 }
 
+/// The modules the test drives by hand, set up from a parameter file as
+/// Simulator::setup() does for an explicit run on the coarse grid.
+template <int dim>
+struct Scene
+{
+  explicit Scene(const std::string &text)
+      : grid(MPI_COMM_WORLD)
+  {
+    ParameterHandler prm;
+    impm::Simulator<dim>::declare_parameters(prm);
+    prm.parse_input_from_string(text);
+    grid.parse_parameters(prm);
+    adaptive.parse_parameters(prm);
+    points.parse_parameters(prm, ".");
+    prm.enter_subsection("Material");
+    const double density = prm.get_double("Density");
+    prm.leave_subsection();
+    grid.create_triangulation();
+    grid.setup_dofs();
+    points.seed(grid, density);
+    adaptive.initialize(grid, points);
+  }
+
+  const impm::BackgroundGrid<dim> &
+  get_grid() const
+  {
+    return grid;
+  }
+  const impm::MaterialPoints<dim> &
+  get_points() const
+  {
+    return points;
+  }
+
+  impm::BackgroundGrid<dim>     grid;
+  impm::MaterialPoints<dim>     points;
+  impm::CellTable<dim>          cells;
+  impm::AdaptiveRefinement<dim> adaptive;
+};
+
 template <int dim>
 void
-check_counts(const std::string &what, impm::Simulator<dim> &sim)
+check_counts(const std::string &what, const Scene<dim> &sim)
 {
   // Cells whose closure lies inside the block 0.2 < x, y, z < 0.6.
   unsigned int n_interior = 0, n_wrong = 0;
-  for (const auto &cell : sim.get_grid().get_triangulation().active_cell_iterators())
+  for (const auto &cell :
+       sim.get_grid().get_triangulation().active_cell_iterators())
     if (cell->is_locally_owned())
       {
         bool inside = true;
@@ -155,12 +196,8 @@ check()
       << "subsection Postprocess\n"
       << "  set Output format = none\n"
       << "end\n";
-  std::ostringstream progress;
-  auto               sim = make_simulator<dim>(prm.str(), "run", progress);
-  // Seed on the coarse grid only: the adaptation is driven by hand below.
-  sim->adaptive.enabled = false;
-  sim->setup();
-  sim->adaptive.enabled = true;
+  // Seeded on the coarse grid only: the adaptation is driven by hand below.
+  auto sim = std::make_unique<Scene<dim>>(prm.str());
 
   std::mt19937                           rng(7);
   std::uniform_real_distribution<double> uniform(-1, 1);

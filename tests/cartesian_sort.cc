@@ -93,7 +93,7 @@ check()
   std::ostringstream progress;
   auto               sim = make_simulator<dim>(prm.str(), "run", progress);
   sim->setup();
-  auto &points = sim->points;
+  auto &points = sim->get_points();
 
   std::mt19937                           rng(11 + dim);
   std::uniform_real_distribution<double> uniform(-1, 1);
@@ -115,9 +115,10 @@ check()
           p.set_location(x);
         }
       // deal.II's sort on a copy of the points.
-      Particles::ParticleHandler<dim> reference(sim->grid.get_triangulation(),
-                                                sim->grid.mapping,
-                                                Props::n_properties);
+      Particles::ParticleHandler<dim> reference(
+        sim->get_grid().get_triangulation(),
+        sim->get_grid().mapping,
+        Props::n_properties);
       for (const auto &p : points.handler)
         reference.insert_particle(p.get_location(),
                                   p.get_reference_location(),
@@ -128,7 +129,7 @@ check()
       const auto before = gather(points.handler);
 
       reference.sort_particles_into_subdomains_and_cells();
-      points.sort_into_cells(sim->grid, sim->cells, 0.);
+      points.sort_into_cells(sim->get_grid(), sim->get_cells(), 0.);
 
       const auto ours   = gather(points.handler);
       const auto theirs = gather(reference);
@@ -206,7 +207,7 @@ check()
   }
   const bool before_compaction = contiguous();
   const auto before            = gather(points.handler);
-  points.compact(sim->cells);
+  points.compact(sim->get_cells());
   const auto after = gather(points.handler);
   // (and the handler's cached counts)
   bool same = after.size() == before.size() &&

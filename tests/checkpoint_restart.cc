@@ -16,10 +16,10 @@
 // adapted or repartitioned (the adaptive case; every case on two ranks,
 // whose cells are repartitioned by points), deal.II orders the cells of the
 // loaded forest differently from the adapted one, and the bound is 1e-13
-// of each column's largest value (measured 5e-16 to 8e-15). statistics.csv has exactly the reference's rows
-// (those the interrupted runs wrote after their checkpoints are dropped)
-// and, for the block with VTU output, particles.pvd and grid.pvd equal the
-// reference's.
+// of each column's largest value (measured 5e-16 to 8e-15). statistics.csv has
+// exactly the reference's rows (those the interrupted runs wrote after their
+// checkpoints are dropped) and, for the block with VTU output, particles.pvd
+// and grid.pvd equal the reference's.
 // 4. A run that fails (the block, seeded 0.1 m above the floor, falls
 //    through the closed bottom: the RunFailure is thrown by the sort after
 //    the points moved) writes the
@@ -230,8 +230,9 @@ end
     std::string progress;
     const auto  reference =
       run<2>(with(prm, T, k, false), name + "_reference", progress);
-    deallog << "reference: " << reference->step << " steps to t = " << T
-            << ", checkpoints every " << k << std::endl;
+    deallog << "reference: " << reference->get_time_control().step
+            << " steps to t = " << T << ", checkpoints every " << k
+            << std::endl;
 
     const std::string folder = name + "_restarted";
     run<2>(with(prm, T1, k, false), folder, progress);
@@ -249,18 +250,22 @@ end
                       std::string::npos)
             << std::endl;
 
-    deallog << "steps " << resumed->step << " = " << reference->step << ": "
-            << yes_no(resumed->step == reference->step) << std::endl;
-    const double d = difference(*reference->statistics, *resumed->statistics);
+    deallog << "steps " << resumed->get_time_control().step << " = "
+            << reference->get_time_control().step << ": "
+            << yes_no(resumed->get_time_control().step ==
+                      reference->get_time_control().step)
+            << std::endl;
+    const double d =
+      difference(reference->get_statistics(), resumed->get_statistics());
     // Bit for bit where the resumed triangulation is the one the reference
     // run has: no refinement or repartitioning since the set-up. deal.II
     // numbers and orders the cells of a loaded forest afresh, while those
     // of an adapted or repartitioned one keep the order their history gave
     // them, so the sums over cells run in another order (round-off).
-    const bool   rebuilt = Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD) > 1 ||
+    const bool rebuilt = Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD) > 1 ||
                          prm.find("Adaptive refinement") != std::string::npos;
-    const double bound   = rebuilt ? 1e-13 : 0.; // measured: 5e-16 - 8e-15
-    deallog << "statistics rows " << resumed->statistics->rows().size()
+    const double bound = rebuilt ? 1e-13 : 0.; // measured: 5e-16 - 8e-15
+    deallog << "statistics rows " << resumed->get_statistics().rows().size()
             << ", largest relative difference to the reference <= " << bound
             << ": " << yes_no(d <= bound) << std::endl;
     if (Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
@@ -271,11 +276,12 @@ end
              {"statistics.csv", "particles.pvd", "grid.pvd"})
           if (fs::exists(name + "_reference/" + file))
             {
-              const auto a = lines_without_wall_time(name + "_reference/" + file);
+              const auto a =
+                lines_without_wall_time(name + "_reference/" + file);
               const auto b = lines_without_wall_time(folder + "/" + file);
               deallog << file
-                      << (rebuilt ? " has the reference's number of lines: " :
-                                    " equals the reference's: ")
+                      << (rebuilt ? " has the reference's number of lines: "
+                                  : " equals the reference's: ")
                       << yes_no(rebuilt ? a.size() == b.size() : a == b)
                       << std::endl;
             }
@@ -309,15 +315,16 @@ main(int argc, char **argv)
                 6);
   // On an adaptive grid (coarse 0.04 m, one level near the surface): the
   // refined forest, the split and merged points and the moved pressure.
-  check_restart("dam_break_adaptive",
-                dam_break +
-                  "subsection Grid\n  set Cell size = 0.04\n  subsection Adaptive "
-          "refinement\n    set Enabled = true\n    set Maximum level = "
-          "1\n  end\nend\n",
-                0.2,
-                0.11,
-                0.16,
-                6);
+  check_restart(
+    "dam_break_adaptive",
+    dam_break +
+      "subsection Grid\n  set Cell size = 0.04\n  subsection Adaptive "
+      "refinement\n    set Enabled = true\n    set Maximum level = "
+      "1\n  end\nend\n",
+    0.2,
+    0.11,
+    0.16,
+    6);
   check_restart("block", block, 0.1, 0.055, 0.08, 20);
 
   // A failed step is checkpointed as it began.

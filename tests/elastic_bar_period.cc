@@ -48,11 +48,11 @@ check(const std::string &scheme, const unsigned int particles_per_cell)
   auto               sim = make_simulator<1>(prm.str(), "run", progress);
   sim->run();
 
-  const auto &columns = sim->statistics->columns();
+  const auto &columns = sim->get_statistics().columns();
   const auto  column  = [&](const std::string &name) {
     return std::find(columns.begin(), columns.end(), name) - columns.begin();
   };
-  const auto rows = sim->statistics->rows();
+  const auto rows = sim->get_statistics().rows();
   const auto ct = column("time"), cu = column("displacement_0_x");
   const auto ck = column("kinetic_energy"), cs = column("strain_energy");
   std::vector<double> crossings; // downward and upward zero crossings

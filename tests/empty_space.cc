@@ -1,5 +1,5 @@
-// Empty space around a scene changes nothing (doc/performance.md, "cost follows the
-// scene"). Every per-step loop visits the cells with points, LevelSet's
+// Empty space around a scene changes nothing (doc/performance.md, "cost follows
+// the scene"). Every per-step loop visits the cells with points, LevelSet's
 // region around them, and the nodal entries of those cells; the nodal
 // vectors are kept zero outside. A cell or node that the region missed
 // would change the results, so each scene is run in its tank and in the
@@ -13,8 +13,9 @@
 // - the WCMPM dam break (MUSL);
 // - an explicit elastic block (USL) settling on the floor.
 // Measured: WCMPM and the block identical to the last bit; iMPM within
-// 6e-14 (particle surface) and 5e-15 (advected), the round-off of the pressure solve's vector
-// operations (Trilinos), which see the same matrix and right-hand side.
+// 6e-14 (particle surface) and 5e-15 (advected), the round-off of the pressure
+// solve's vector operations (Trilinos), which see the same matrix and
+// right-hand side.
 #include "tests.h"
 
 namespace
@@ -81,8 +82,8 @@ end
                         "run",
                         progress);
     sim->run();
-    columns = sim->statistics->columns();
-    return sim->statistics->rows();
+    columns = sim->get_statistics().columns();
+    return sim->get_statistics().rows();
   }
 
   void

@@ -49,7 +49,7 @@ check()
   auto centre_of_mass = [&]() {
     double         M = 0;
     Tensor<1, dim> moment, momentum;
-    for (const auto &particle : sim->points.handler)
+    for (const auto &particle : sim->get_points().handler)
       {
         const auto props = particle.get_properties();
         M += props[Props::mass];
@@ -68,14 +68,15 @@ check()
   const auto [M, y0, p0] = centre_of_mass();
   sim->run();
   const auto [M1, y1, p1] = centre_of_mass();
-  const double t          = sim->time;
+  const double t          = sim->get_time_control().time;
 
   Tensor<1, dim> expected_momentum;
   expected_momentum[1]           = -M * g * t;
   Tensor<1, dim> expected_centre = y0;
   expected_centre[1] -= g * t * t / 2 + g * t * dt / 2;
 
-  deallog << dim << "D: " << sim->step << " steps to t = " << t << std::endl;
+  deallog << dim << "D: " << sim->get_time_control().step
+          << " steps to t = " << t << std::endl;
   deallog << "  mass unchanged: " << yes_no(std::abs(M1 - M) < 1e-14 * M)
           << std::endl;
   deallog << "  momentum = -M g t to 1e-12: "

@@ -8,6 +8,8 @@
 //   - the two combined: only the hourglass part is damped.
 #include <deal.II/dofs/dof_tools.h>
 
+#include <impm/methods/impm/incompressible.h>
+
 #include "tests.h"
 
 template <int dim>
@@ -31,8 +33,12 @@ check()
   std::ostringstream progress;
   auto               sim = make_simulator<dim>(prm.str(), "run", progress);
   sim->setup();
-  auto &grid = sim->grid;
-  auto &v    = sim->mpm->velocity_new;
+  auto &grid = sim->get_grid();
+  auto &v    = sim->get_method().transfer().velocity_new;
+  auto &hourglass =
+    dynamic_cast<impm::Methods::Incompressible<dim> &>(sim->get_method())
+      .get_incompressible_mpm()
+      .hourglass;
 
   std::map<types::global_dof_index, Point<dim>> support;
   DoFTools::map_dofs_to_support_points(grid.mapping, grid.dof_handler, support);
@@ -74,10 +80,10 @@ check()
           v(i) =
             sign(x, mask) + (with_linear ? linear(x, dof_component[i]) : 0.);
         v.update_ghost_values();
-        sim->impm->hourglass.apply(grid,
-                                   sim->cells,
-                                   sim->points.occupied_cells(),
-                                   v);
+        hourglass.apply(grid,
+                        sim->get_cells(),
+                        sim->get_points().occupied_cells(),
+                        v);
         double worst = 0;
         for (const auto &[i, x] : support)
           worst = std::max(worst,
@@ -91,7 +97,10 @@ check()
   for (const auto &[i, x] : support)
     v(i) = linear(x, dof_component[i]);
   v.update_ghost_values();
-  sim->impm->hourglass.apply(grid, sim->cells, sim->points.occupied_cells(), v);
+  hourglass.apply(grid,
+                  sim->get_cells(),
+                  sim->get_points().occupied_cells(),
+                  v);
   double worst = 0;
   for (const auto &[i, x] : support)
     worst = std::max(worst, std::abs(v(i) - linear(x, dof_component[i])));

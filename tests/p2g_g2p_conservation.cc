@@ -58,7 +58,7 @@ check(const unsigned int refinement_levels)
   std::uniform_real_distribution<double> uniform(-1, 1);
   double                                 particle_mass = 0;
   Tensor<1, dim>                         particle_momentum;
-  for (auto &particle : sim->points.handler)
+  for (auto &particle : sim->get_points().handler)
     {
       auto props = particle.get_properties();
       for (unsigned int d = 0; d < dim; ++d)
@@ -72,29 +72,29 @@ check(const unsigned int refinement_levels)
   particle_mass     = Utilities::MPI::sum(particle_mass, MPI_COMM_WORLD);
   particle_momentum = Utilities::MPI::sum(particle_momentum, MPI_COMM_WORLD);
 
-  auto &mpm = *sim->mpm;
+  auto &mpm = sim->get_method().transfer();
   mpm.update_active_region();
   mpm.particle_to_grid();
   // Sums over nodes: component 0 of the mass vector holds m_I once per node.
   double         nodal_mass = 0;
   Tensor<1, dim> nodal_momentum, nodal_force;
   // The vector component of each dof, from the FE.
-  std::vector<unsigned char> component(sim->grid.dof_handler.n_dofs(), 0);
+  std::vector<unsigned char> component(sim->get_grid().dof_handler.n_dofs(), 0);
   {
     std::vector<types::global_dof_index> indices(
-      sim->grid.fe.n_dofs_per_cell());
-    for (const auto &cell : sim->grid.dof_handler.active_cell_iterators())
+      sim->get_grid().fe.n_dofs_per_cell());
+    for (const auto &cell : sim->get_grid().dof_handler.active_cell_iterators())
       if (!cell->is_artificial())
         {
           cell->get_dof_indices(indices);
           for (unsigned int k = 0; k < indices.size(); ++k)
             component[indices[k]] =
-              sim->grid.fe.system_to_component_index(k).first;
+              sim->get_grid().fe.system_to_component_index(k).first;
         }
   }
   Tensor<1, dim> total_force;
   double         force_scale = 0; // sum of |nodal force| components
-  for (const auto i : sim->grid.locally_owned_dofs)
+  for (const auto i : sim->get_grid().locally_owned_dofs)
     {
       const unsigned int c = component[i];
       if (c == 0)
@@ -109,13 +109,13 @@ check(const unsigned int refinement_levels)
   force_scale    = Utilities::MPI::sum(force_scale, MPI_COMM_WORLD);
   // The internal forces cancel: total force = M g.
   const Tensor<1, dim> internal_force =
-    total_force - particle_mass * sim->gravity;
+    total_force - particle_mass * sim->get_gravity();
 
   const double dt = 1e-3;
   mpm.update_grid(dt, 0);
   mpm.grid_to_particles(dt);
   Tensor<1, dim> new_momentum;
-  for (const auto &particle : sim->points.handler)
+  for (const auto &particle : sim->get_points().handler)
     {
       const auto props = particle.get_properties();
       for (unsigned int d = 0; d < dim; ++d)
@@ -123,18 +123,18 @@ check(const unsigned int refinement_levels)
     }
   new_momentum = Utilities::MPI::sum(new_momentum, MPI_COMM_WORLD);
   const Tensor<1, dim> momentum_change_error =
-    new_momentum - particle_momentum - dt * particle_mass * sim->gravity;
+    new_momentum - particle_momentum - dt * particle_mass * sim->get_gravity();
 
   // Round-off bound of sums over N particle contributions: N machine epsilons.
-  const double n_particles = sim->points.handler.n_global_particles();
+  const double n_particles = sim->get_points().handler.n_global_particles();
   const double round_off = n_particles * std::numeric_limits<double>::epsilon();
   const double momentum_scale = particle_mass * 1.0; // |v_p| <= 1
   deallog << dim << "D, static refinement levels " << refinement_levels << ": "
-          << sim->points.handler.n_global_particles() << " particles, "
-          << sim->grid.get_triangulation().n_global_active_cells()
+          << sim->get_points().handler.n_global_particles() << " particles, "
+          << sim->get_grid().get_triangulation().n_global_active_cells()
           << " cells, grid has hanging nodes: "
           << yes_no(Utilities::MPI::sum(
-                      sim->grid.hanging_node_constraints.n_constraints(),
+                      sim->get_grid().hanging_node_constraints.n_constraints(),
                       MPI_COMM_WORLD) > 0)
           << std::endl;
   deallog << "  nodal mass = particle mass to round-off: "

@@ -58,22 +58,48 @@ namespace impm
     void
     run();
 
-    /// What tests look at.
-    const BackgroundGrid<dim> &
-    get_grid() const
+    /**
+     * @name Access to the modules of a set-up run, for the unit tests in
+     * tests/ that drive one module by hand (as ASPECT's SimulatorAccess
+     * gives its plugins). The run itself never goes through these.
+     */
+    /// @{
+    BackgroundGrid<dim> &
+    get_grid()
     {
       return grid;
     }
-    const MaterialPoints<dim> &
-    get_points() const
+    MaterialPoints<dim> &
+    get_points()
     {
       return points;
+    }
+    CellTable<dim> &
+    get_cells()
+    {
+      return cells;
+    }
+    Methods::Interface<dim> &
+    get_method()
+    {
+      return *method;
+    }
+    const Tensor<1, dim> &
+    get_gravity() const
+    {
+      return parameters.gravity;
+    }
+    const TimeControl &
+    get_time_control() const
+    {
+      return *time_control;
     }
     const StatisticsFile &
     get_statistics() const
     {
       return *statistics;
     }
+    /// @}
 
   private:
     /// The checks that involve more than one module (InputError): before

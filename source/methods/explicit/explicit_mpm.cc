@@ -15,155 +15,12 @@
 
 namespace impm
 {
-
-  template <int dim>
-  ExplicitMPM<dim>::ExplicitMPM(const BackgroundGrid<dim> &grid,
-                                CellTable<dim>            &cells,
-                                MaterialPoints<dim>       &points,
-                                const MaterialModel<dim>  &model,
-                                const Tensor<1, dim>      &gravity)
-      : grid(grid)
-      , cells(cells)
-      , points(points)
-      , model(model)
-      , elastic(dynamic_cast<const LinearElastic<dim> *>(&model))
-      , fluid(dynamic_cast<const NewtonianFluid<dim> *>(&model))
-      , reference_density(model.reference_density())
-      , gravity(gravity)
-  {}
-
-  template <int dim>
-  void
-  ExplicitMPM<dim>::reinit_nodal_fields()
-  {
-    mass.reinit(grid.locally_owned_dofs,
-                grid.locally_relevant_dofs,
-                grid.communicator);
-    momentum.reinit(mass);
-    force.reinit(mass);
-    viscous_diagonal.reinit(mass);
-    velocity_old.reinit(mass);
-    velocity_new.reinit(mass);
-    velocity_stress.reinit(mass);
-    displacement.reinit(mass);
-    moving_mesh_started = false;
-
-    // Every locally owned cell's nodal entries, as indices into the vectors'
-    // local storage (owned, then ghost), so the particle loops neither look
-    // up global indices nor go through the constraints where a cell has no
-    // hanging node.
-    cells.update(grid.get_triangulation());
-    const auto                          &partitioner = *mass.get_partitioner();
-    const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
-    std::vector<types::global_dof_index> dof_indices(n_dofs);
-    cell_dofs.assign(cells.n_cells(), {});
-    cell_constrained.assign(cells.n_cells(), 0);
-    for (const unsigned int j : cells.owned_cells)
-      {
-        grid.dof_cell(cells.cells[j])->get_dof_indices(dof_indices);
-        for (unsigned int v = 0; v < n_vertices; ++v)
-          for (unsigned int c = 0; c < dim; ++c)
-            {
-              const auto i              = dof_indices[grid.local_dof[v][c]];
-              cell_dofs[j][v * dim + c] = partitioner.global_to_local(i);
-              if (grid.hanging_node_constraints.is_constrained(i))
-                cell_constrained[j] = 1;
-            }
-      }
-    // The vectors are zero everywhere: no region yet.
-    nodal_fields = {&mass,
-                    &momentum,
-                    &force,
-                    &viscous_diagonal,
-                    &velocity_old,
-                    &velocity_new,
-                    &velocity_stress};
-    occupied.clear();
-    active.clear();
-    n_active_owned = 0;
-    dof_marks.assign(mass.locally_owned_size() +
-                       mass.get_partitioner()->n_ghost_indices(),
-                     0);
-    mark_value = 1; // no entry marked
-  }
-
-  template <int dim>
-  void
-  ExplicitMPM<dim>::update_active_region(
-    const std::vector<unsigned int> &node_cells)
-  {
-    for (Vector *field : nodal_fields)
-      for (const unsigned int i : active)
-        field->local_element(i) = 0;
-    active.clear();
-    ++mark_value;
-    occupied = points.occupied_cells();
-    add_active_dofs(node_cells.empty() ? occupied : node_cells);
-  }
-
-  template <int dim>
-  void
-  ExplicitMPM<dim>::extend_active_region()
-  {
-    occupied = points.occupied_cells();
-    add_active_dofs(occupied);
-  }
-
-  template <int dim>
-  void
-  ExplicitMPM<dim>::add_active_dofs(const std::vector<unsigned int> &node_cells)
-  {
-    const unsigned int n_local = dof_marks.size();
-    if (gimp != nullptr) // every entry
-      {
-        active.resize(n_local);
-        for (unsigned int i = 0; i < n_local; ++i)
-          active[i] = i;
-        n_active_owned = mass.locally_owned_size();
-        return;
-      }
-    const auto &partitioner = *mass.get_partitioner();
-    const auto  add         = [&](const unsigned int i) {
-      if (dof_marks[i] != mark_value)
-        {
-          dof_marks[i] = mark_value;
-          active.push_back(i);
-        }
-    };
-    // Owned entries that other ranks hold as ghosts: their points' P2G
-    // arrives there through compress().
-    for (const auto &[begin, end] : partitioner.import_indices())
-      for (unsigned int i = begin; i < end; ++i)
-        add(i);
-    for (const unsigned int c : node_cells)
-      {
-        if (!cells.owned[c])
-          continue;
-        for (const unsigned int i : cell_dofs[c])
-          add(i);
-        if (!cell_constrained[c])
-          continue;
-        // P2G condenses a hanging node's share onto its masters.
-        for (const unsigned int i : cell_dofs[c])
-          if (const auto *entries =
-                grid.hanging_node_constraints.get_constraint_entries(
-                  partitioner.local_to_global(i)))
-            for (const auto &entry : *entries)
-              if (partitioner.in_local_range(entry.first) ||
-                  partitioner.is_ghost_entry(entry.first))
-                add(partitioner.global_to_local(entry.first));
-      }
-    // The owned entries first; the order within does not matter (every
-    // loop over them is entry by entry), and a sort would cost more than
-    // the rest of this function at 10^6 points.
-    const unsigned int n_owned = mass.locally_owned_size();
-    n_active_owned             = std::partition(active.begin(),
-                                    active.end(),
-                                    [n_owned](const unsigned int i) {
-                                      return i < n_owned;
-                                    }) -
-                     active.begin();
-  }
+  // The transfers (P2G, grid update, G2P, stress update) and the steps that
+  // call them stay in one translation unit: with -O3 the compiler clones
+  // particle_to_grid() and grid_to_particles() for the constant arguments
+  // of each call in step() and vectorizes each clone on its own; split into
+  // files they run the generic version and the round-off changes (measured:
+  // tests/fail_impact_usl_original, doc/architecture.md).
 
   template <int dim>
   void
@@ -397,6 +254,418 @@ namespace impm
     grid.local_velocity_constraints.distribute(velocity_new);
     velocity_old.update_ghost_values();
     velocity_new.update_ghost_values();
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::grid_to_particles(const double dt,
+                                      const bool   with_stress,
+                                      const bool   locate)
+  {
+    // USL's stress update is timed with the G2P pass it is part of.
+    PhaseTimer phase(timer, "G2P");
+    using Props = ParticleProperties<dim>;
+    Q1Shape<dim>    shape;
+    InvertedVolumes inverted;
+    if (locate)
+      leaving.clear();
+    std::array<bool, 2 * dim> wall;
+    for (unsigned int f = 0; f < 2 * dim; ++f)
+      wall[f] = grid.boundary_types[f] != BoundaryType::free &&
+                grid.boundary_types[f] != BoundaryType::open;
+
+    for (const unsigned int c : occupied)
+      {
+        const auto &cell      = cells.cells[c];
+        const auto &ld        = cell_dofs[c];
+        const auto  inverse_h = inverse_extents(c);
+        const auto  v_new     = cell_values(velocity_new, ld);
+        auto        dv        = cell_values(velocity_old, ld);
+        for (unsigned int a = 0; a < dim; ++a)
+          for (unsigned int v = 0; v < n_vertices; ++v)
+            dv[a][v] = v_new[a][v] - dv[a][v];
+
+        const auto range = points.handler.particles_in_cell(cell);
+        for (auto it = range.begin(); it != range.end(); ++it)
+          {
+            auto          &particle = *it;
+            double        *props    = particle.get_properties().data();
+            Tensor<1, dim> increment, grid_velocity;
+            Tensor<2, dim> velocity_gradient;
+            if (gimp != nullptr)
+              {
+                evaluate_gimp(c, particle);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int a = 0; a < dim; ++a)
+                    {
+                      const auto   i = gimp_weights.dofs[k][a];
+                      const double v = velocity_new(i);
+                      grid_velocity[a] += gimp_weights.value[k] * v;
+                      increment[a] +=
+                        gimp_weights.value[k] * (v - velocity_old(i));
+                      if (with_stress)
+                        for (unsigned int b = 0; b < dim; ++b)
+                          velocity_gradient[a][b] +=
+                            v * gimp_weights.gradient[k][b];
+                    }
+              }
+            else
+              {
+                shape.evaluate(particle.get_reference_location(), inverse_h);
+                for (unsigned int a = 0; a < dim; ++a)
+                  for (unsigned int v = 0; v < n_vertices; ++v)
+                    {
+                      increment[a] += shape.value[v] * dv[a][v];
+                      grid_velocity[a] += shape.value[v] * v_new[a][v];
+                    }
+                if (with_stress)
+                  for (unsigned int a = 0; a < dim; ++a)
+                    for (unsigned int b = 0; b < dim; ++b)
+                      for (unsigned int v = 0; v < n_vertices; ++v)
+                        velocity_gradient[a][b] +=
+                          v_new[a][v] * shape.gradient[b][v];
+              }
+            // USL: the stress from the new grid velocity with the shape
+            // functions N^n of the step's start, before the point moves.
+            if (with_stress)
+              update_particle_stress(props,
+                                     velocity_gradient,
+                                     dt,
+                                     particle.get_id(),
+                                     inverted);
+            // FLIP velocity and position in the new grid velocity (seed 1
+            // eq. 16-17; seed 2 eq. 9).
+            for (unsigned int a = 0; a < dim; ++a)
+              props[Props::velocity + a] += increment[a];
+            // A wall with a velocity condition is not crossed: a point
+            // near it may still step past it by a little, with GIMP (whose
+            // weights reach past the wall nodes) or a large CFL number.
+            Point<dim> x = particle.get_location() + dt * grid_velocity;
+            for (unsigned int d = 0; d < dim; ++d)
+              {
+                if (wall[2 * d] && x[d] < grid.lower_corner[d])
+                  x[d] = grid.lower_corner[d];
+                if (wall[2 * d + 1] && x[d] > grid.upper_corner[d])
+                  x[d] = grid.upper_corner[d];
+              }
+            particle.set_location(x);
+            if (locate &&
+                !MaterialPoints<dim>::locate_in_cell(particle,
+                                                     cells.lower[c],
+                                                     cells.extents[c]))
+              leaving.push_back(it);
+          }
+      }
+    if (with_stress)
+      check_volumes(inverted, dt);
+  }
+
+  template <int dim>
+  inline void
+  ExplicitMPM<dim>::update_particle_stress(
+    double                     *props,
+    const Tensor<2, dim>       &velocity_gradient,
+    const double                dt,
+    const types::particle_index id,
+    InvertedVolumes            &inverted) const
+  {
+    using Props                         = ParticleProperties<dim>;
+    constexpr unsigned int n_components = Props::n_tensor_components;
+    // The strain increment dt sym(L) in the stored (unrolled) order:
+    // diagonal first, then xy, xz, yz.
+    double       de[n_components];
+    double       trace_de = 0;
+    unsigned int k        = 0;
+    for (unsigned int a = 0; a < dim; ++a, ++k)
+      {
+        de[k] = dt * velocity_gradient[a][a];
+        trace_de += de[k];
+      }
+    for (unsigned int a = 0; a < dim; ++a)
+      for (unsigned int b = a + 1; b < dim; ++b, ++k)
+        de[k] =
+          dt * (0.5 * (velocity_gradient[a][b] + velocity_gradient[b][a]));
+
+    double *stress = props + Props::stress;
+    props[Props::volume] *= 1. + trace_de;
+    if (fluid == nullptr)
+      {
+        // Rate form of the linear elastic stress (seed 2 eq. 27-28):
+        // d sigma = lambda tr(d eps) I + 2 mu d eps.
+        for (unsigned int i = 0; i < n_components; ++i)
+          stress[i] += (i < dim ? elastic->lambda * trace_de : 0.) +
+                       2 * elastic->mu * de[i];
+      }
+    else
+      {
+        // WCMPM: the pressure of the equation of state at the particle
+        // density (seed 1 eq. 19-20), the viscous stress from the strain
+        // rate (eq. 24).
+        SymmetricTensor<2, dim> sigma;
+        if (fluid->viscosity > 0)
+          sigma = fluid->deviatoric_stress(symmetrize(velocity_gradient));
+        const double p =
+          fluid->pressure(props[Props::mass] / props[Props::volume]);
+        for (unsigned int a = 0; a < dim; ++a)
+          sigma[a][a] -= p;
+        write_symmetric_tensor(sigma, stress);
+      }
+    if (!(props[Props::volume] > 0) || !std::isfinite(props[Props::volume]))
+      if (inverted.n++ == 0)
+        inverted.first = id;
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::check_volumes(const InvertedVolumes &inverted,
+                                  const double           dt) const
+  {
+    const unsigned int n_inverted =
+      Utilities::MPI::sum(inverted.n, grid.communicator);
+    if (n_inverted == 0)
+      return;
+    const auto ids =
+      Utilities::MPI::all_gather(grid.communicator,
+                                 std::make_pair(inverted.n, inverted.first));
+    std::ostringstream message;
+    message
+      << "the volume of " << n_inverted
+      << " material point(s) is no longer positive and finite (first: id ";
+    for (const auto &[n, id] : ids)
+      if (n > 0)
+        {
+          message << id;
+          break;
+        }
+    message << ") after a step of dt = " << dt
+            << ": the step is unstable; lower the CFL number or use Scheme "
+               "= MUSL.";
+    throw RunFailure(message.str());
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::update_stress(const Vector &grid_velocity,
+                                  const double  dt,
+                                  const bool    locate)
+  {
+    PhaseTimer      phase(timer, "stress update");
+    Q1Shape<dim>    shape;
+    InvertedVolumes inverted;
+    if (locate)
+      leaving.clear();
+
+    for (const unsigned int c : occupied)
+      {
+        const auto &cell      = cells.cells[c];
+        const auto &ld        = cell_dofs[c];
+        const auto  inverse_h = inverse_extents(c);
+        std::array<std::array<double, n_vertices>, dim> u_cell{};
+        if (moving_mesh_started)
+          u_cell = cell_values(displacement, ld);
+        const auto v_grid = cell_values(grid_velocity, ld);
+
+        const auto range = points.handler.particles_in_cell(cell);
+        for (auto it = range.begin(); it != range.end(); ++it)
+          {
+            auto          &particle = *it;
+            Tensor<2, dim> velocity_gradient;
+            if (gimp != nullptr)
+              {
+                evaluate_gimp(c, particle);
+                for (unsigned int k = 0; k < gimp_weights.n; ++k)
+                  for (unsigned int a = 0; a < dim; ++a)
+                    for (unsigned int b = 0; b < dim; ++b)
+                      velocity_gradient[a][b] +=
+                        grid_velocity(gimp_weights.dofs[k][a]) *
+                        gimp_weights.gradient[k][b];
+              }
+            else
+              {
+                // The reference location is that of the step's start (the
+                // sort comes last), so these are the shape functions N^n.
+                shape.evaluate(particle.get_reference_location(), inverse_h);
+                if (moving_mesh_started)
+                  internal::map_gradients_to_deformed_cell<dim, n_vertices>(
+                    shape.gradient,
+                    u_cell);
+                for (unsigned int a = 0; a < dim; ++a)
+                  for (unsigned int b = 0; b < dim; ++b)
+                    for (unsigned int v = 0; v < n_vertices; ++v)
+                      velocity_gradient[a][b] +=
+                        v_grid[a][v] * shape.gradient[b][v];
+              }
+            update_particle_stress(particle.get_properties().data(),
+                                   velocity_gradient,
+                                   dt,
+                                   particle.get_id(),
+                                   inverted);
+            if (locate &&
+                !MaterialPoints<dim>::locate_in_cell(particle,
+                                                     cells.lower[c],
+                                                     cells.extents[c]))
+              leaving.push_back(it);
+          }
+      }
+    check_volumes(inverted, dt);
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::grid_velocity_from_momentum()
+  {
+    PhaseTimer phase(timer, "grid update");
+    for (unsigned int a = 0; a < n_active_owned; ++a)
+      {
+        const unsigned int k = active[a];
+        const double       m = mass.local_element(k);
+        velocity_stress.local_element(k) =
+          m > 0 ? momentum.local_element(k) / m : 0.;
+      }
+    velocity_stress.zero_out_ghost_values();
+    grid.local_velocity_constraints.distribute(velocity_stress);
+    velocity_stress.update_ghost_values();
+  }
+
+  template <int dim>
+  double
+  ExplicitMPM<dim>::step(const StressUpdateScheme       scheme,
+                         const std::function<double()> &choose_time_step,
+                         const double                   time)
+  {
+    if (time_step_sums != nullptr)
+      time_step_sums->begin_sums(grid.get_triangulation(),
+                                 model,
+                                 time_step_sums->formula);
+    // After the first P2G, which collects the formula's sums: dt, Delta t^n
+    // of eq. 10 for the velocities, and Delta t^{n-1/2} for USF's stress,
+    // which takes the particles from t^{n-1} to t^n.
+    update_active_region();
+    double     dt = 0, dt_velocity = 0, dt_previous = 0;
+    const auto choose = [&]() {
+      dt          = choose_time_step();
+      dt_velocity = previous_dt > 0 ? 0.5 * (previous_dt + dt) : dt;
+      dt_previous = previous_dt > 0 ? previous_dt : dt;
+    };
+    switch (scheme)
+      {
+        case StressUpdateScheme::moving_mesh:
+          step_moving_mesh(choose, dt, dt_velocity, time);
+          previous_dt = dt;
+          return dt; // the points keep their cells: no sort
+        case StressUpdateScheme::USF:
+          particle_to_grid(/*forces=*/false, /*collect=*/true);
+          choose();
+          grid_velocity_from_momentum();
+          update_stress(velocity_stress, dt_previous);
+          particle_to_grid(/*forces=*/true);
+          update_grid(dt_velocity, time);
+          grid_to_particles(dt, /*with_stress=*/false, /*locate=*/true);
+          break;
+        case StressUpdateScheme::USL:
+          particle_to_grid(/*forces=*/true, /*collect=*/true);
+          choose();
+          update_grid(dt_velocity, time);
+          // G2P and the stress from the new grid velocity in one pass.
+          grid_to_particles(dt, /*with_stress=*/true, /*locate=*/true);
+          break;
+        case StressUpdateScheme::MUSL:
+          particle_to_grid(/*forces=*/true, /*collect=*/true);
+          choose();
+          update_grid(dt_velocity, time);
+          grid_to_particles(dt);
+          // Remap the updated particle momentum with the same N^n (eq. 48).
+          particle_to_grid(/*forces=*/false);
+          grid_velocity_from_momentum();
+          update_stress(velocity_stress, dt, /*locate=*/true);
+          break;
+      }
+    previous_dt = dt;
+    // The last pass located the points that stayed in their cells.
+    PhaseTimer phase(timer, "sort");
+    points.relocate(grid, cells, time + dt, leaving);
+    return dt;
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::step_moving_mesh(const std::function<void()> &choose,
+                                     const double                &dt,
+                                     const double                &dt_velocity,
+                                     const double                 time)
+  {
+    using Props                       = ParticleProperties<dim>;
+    constexpr unsigned int n_vertices = Q1Shape<dim>::n;
+    if (!moving_mesh_started)
+      {
+        // The nodal velocity v^{-1/2} from the particles, once; from then on
+        // the grid carries its own velocity and displacement.
+        particle_to_grid(/*forces=*/false);
+        update_grid(0., time);
+        mesh_velocity.reinit(velocity_new);
+        mesh_velocity       = velocity_new;
+        displacement        = 0;
+        moving_mesh_started = true;
+      }
+    Vector &velocity = mesh_velocity; // v^{n-1/2}, becomes v^{n+1/2}
+    // Mass and forces in the moved cells, and the formula's sums.
+    particle_to_grid(/*forces=*/true, /*collect=*/true);
+    choose();
+    unsigned int n_bad = 0;
+    for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
+      {
+        const double m = mass.local_element(k);
+        velocity.local_element(k) =
+          m > 0 ? velocity.local_element(k) +
+                    dt_velocity * force.local_element(k) / m
+                : 0.; // eq. 10
+        if (!std::isfinite(velocity.local_element(k)))
+          ++n_bad;
+      }
+    if (Utilities::MPI::sum(n_bad, grid.communicator) > 0)
+      throw RunFailure("nodal velocities are not finite in the moving-mesh "
+                       "grid update at time " +
+                       Utilities::to_string(time) +
+                       " (dt = " + Utilities::to_string(dt) +
+                       "); the time step is above the critical one.");
+    velocity.zero_out_ghost_values();
+    grid.local_velocity_constraints.distribute(velocity);
+    velocity.update_ghost_values();
+
+    // Stress from v^{n+1/2} in the configuration of t^n (eq. 27-28), then
+    // the mesh moves: u^{n+1} = u^n + dt v^{n+1/2} (eq. 9).
+    update_stress(mesh_velocity, dt);
+    displacement.zero_out_ghost_values();
+    displacement.add(dt, mesh_velocity);
+    displacement.update_ghost_values();
+
+    // The points ride on the mesh: x_p = X_p + sum N u, v_p = sum N v.
+    Q1Shape<dim> shape;
+    for (const unsigned int c : occupied)
+      {
+        const auto &cell      = cells.cells[c];
+        const auto  u         = cell_values(displacement, cell_dofs[c]);
+        const auto  v         = cell_values(mesh_velocity, cell_dofs[c]);
+        const auto  inverse_h = inverse_extents(c);
+        for (auto &particle : points.handler.particles_in_cell(cell))
+          {
+            ArrayView<double> props = particle.get_properties();
+            shape.evaluate(particle.get_reference_location(), inverse_h);
+            Point<dim> x;
+            for (unsigned int c = 0; c < dim; ++c)
+              {
+                x[c]                       = props[Props::initial_position + c];
+                props[Props::velocity + c] = 0;
+              }
+            for (unsigned int w = 0; w < n_vertices; ++w)
+              for (unsigned int c = 0; c < dim; ++c)
+                {
+                  x[c] += shape.value[w] * u[c][w];
+                  props[Props::velocity + c] += shape.value[w] * v[c][w];
+                }
+            particle.set_location(x);
+          }
+      }
   }
 
   template class ExplicitMPM<1>;

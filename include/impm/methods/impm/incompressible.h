@@ -85,6 +85,13 @@ namespace impm
         impm.pressure_problem.reset_preconditioner();
       }
 
+      /// The step's stages, for the unit tests.
+      IncompressibleMPM<dim> &
+      get_incompressible_mpm()
+      {
+        return impm;
+      }
+
     private:
       IncompressibleMPM<dim> impm;
       /// Steps limited by each TimeStepLimit.
