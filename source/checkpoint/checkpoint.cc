@@ -4,6 +4,7 @@
 #include <deal.II/distributed/tria.h>
 
 #include <impm/checkpoint/checkpoint.h>
+#include <impm/checkpoint/saved_state.h>
 #include <impm/core/exceptions.h>
 #include <impm/core/phase_timer.h>
 #include <impm/core/simulator.h>
@@ -47,15 +48,6 @@ namespace impm
       error = Utilities::MPI::broadcast(comm, error, 0);
       if (!error.empty())
         throw E(error);
-    }
-
-    std::string
-    join(const std::vector<std::string> &words, const char separator)
-    {
-      std::string text;
-      for (unsigned int i = 0; i < words.size(); ++i)
-        text += (i ? std::string(1, separator) : std::string()) + words[i];
-      return text;
     }
 
     std::string
@@ -206,34 +198,16 @@ namespace impm
       }
     n["n_cell_fields"] = {double(s.cell_fields.size())};
 
-    // Output: the statistics rows so far, the frame records.
+    // Output: the statistics rows so far, the frame records, and the
+    // postprocessors' state, each saved by its owner under its own names.
+    SavedState saved;
     if (sim.statistics)
-      {
-        s.strings["statistics_columns"] = join(sim.statistics->columns(), ',');
-        auto &rows                      = n["statistics_rows"];
-        for (const auto &row : sim.statistics->rows())
-          rows.insert(rows.end(), row.begin(), row.end());
-        n["statistics_n_rows"] = {double(sim.statistics->rows().size())};
-      }
+      sim.statistics->save(saved);
     if (sim.writer)
-      {
-        const auto &w                  = *sim.writer;
-        n["output_counter"]            = {double(w.counter)};
-        auto                    &times = n["output_record_times"];
-        std::vector<std::string> particle_files, grid_files;
-        for (unsigned int i = 0; i < w.particle_records.size(); ++i)
-          {
-            times.push_back(w.particle_records[i].first);
-            particle_files.push_back(w.particle_records[i].second);
-            grid_files.push_back(w.grid_records[i].second);
-          }
-        s.strings["output_particle_files"] = join(particle_files, ' ');
-        s.strings["output_grid_files"]     = join(grid_files, ' ');
-      }
-    const auto states     = sim.postprocessors.save_state();
-    n["n_postprocessors"] = {double(states.size())};
-    for (unsigned int i = 0; i < states.size(); ++i)
-      s.strings["postprocessor_" + std::to_string(i)] = states[i];
+      sim.writer->save(saved);
+    sim.postprocessors.save(saved);
+    s.numbers.insert(saved.numbers.begin(), saved.numbers.end());
+    s.strings.insert(saved.strings.begin(), saved.strings.end());
     return s;
   }
 
@@ -691,55 +665,17 @@ namespace impm
       const auto it = s.numbers.find(name);
       return it == s.numbers.end() || it->second.empty() ? 0. : it->second[0];
     };
-    const auto string = [&](const std::string &name) {
-      const auto it = s.strings.find(name);
-      return it == s.strings.end() ? std::string() : it->second;
-    };
     sim.start_wall_time -= number("wall_time");
 
-    const std::string columns = join(sim.statistics->columns(), ',');
-    if (string("statistics_columns") != columns)
-      throw InputError(
-        "the checkpoint " + resumed_from + " has the statistics columns <" +
-        string("statistics_columns") + ">, this run <" + columns +
-        ">: resume with the same Postprocess/List of "
-        "postprocessors.");
-    // The rows up to the checkpoint; those the interrupted run wrote after
-    // it are dropped.
-    const auto        &flat      = s.numbers.at("statistics_rows");
-    const unsigned int n_columns = sim.statistics->columns().size();
-    std::vector<std::vector<double>> rows;
-    for (unsigned int i = 0; i + n_columns <= flat.size(); i += n_columns)
-      rows.emplace_back(flat.begin() + i, flat.begin() + i + n_columns);
-    sim.statistics->set_rows(rows);
-
+    // The postprocessors first: a mismatch of the list names the
+    // postprocessor, before the statistics columns would differ.
+    SavedState saved(resumed_from);
+    saved.numbers = s.numbers;
+    saved.strings = s.strings;
+    sim.postprocessors.load(saved);
+    sim.statistics->load(saved);
     if (sim.writer)
-      {
-        auto &w          = *sim.writer;
-        w.counter        = number("output_counter");
-        const auto times = s.numbers.count("output_record_times")
-                             ? s.numbers.at("output_record_times")
-                             : std::vector<double>();
-        const auto particle_files =
-          Utilities::split_string_list(string("output_particle_files"), ' ');
-        const auto grid_files =
-          Utilities::split_string_list(string("output_grid_files"), ' ');
-        w.particle_records.clear();
-        w.grid_records.clear();
-        for (unsigned int i = 0;
-             i < times.size() && i < particle_files.size() &&
-             i < grid_files.size();
-             ++i)
-          {
-            w.particle_records.emplace_back(times[i], particle_files[i]);
-            w.grid_records.emplace_back(times[i], grid_files[i]);
-          }
-      }
-
-    std::vector<std::string> states(number("n_postprocessors"));
-    for (unsigned int i = 0; i < states.size(); ++i)
-      states[i] = string("postprocessor_" + std::to_string(i));
-    sim.postprocessors.load_state(states);
+      sim.writer->load(saved);
   }
 
   template class Checkpoint<1>;

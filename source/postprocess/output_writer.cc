@@ -7,8 +7,16 @@
 #include <deal.II/numerics/data_out.h>
 
 #include <impm/core/exceptions.h>
-#include <impm/postprocess/output_writer.h>
 #include <impm/particles/particle_properties.h>
+#include <impm/postprocess/output_writer.h>
+
+// XDMFEntry::serialize() and the containers around it.
+#include <boost/archive/text_iarchive.hpp>
+#include <boost/archive/text_oarchive.hpp>
+#include <boost/serialization/map.hpp>
+#include <boost/serialization/string.hpp>
+#include <boost/serialization/utility.hpp>
+#include <boost/serialization/vector.hpp>
 
 #include <cstdint>
 #include <cstdio>
@@ -81,6 +89,41 @@ namespace impm
   {
     table = rows;
     write();
+  }
+
+  void
+  StatisticsFile::save(SavedState &state) const
+  {
+    std::string columns;
+    for (const auto &c : column_names)
+      columns += (columns.empty() ? "" : ",") + c;
+    state.set_string("statistics/columns", columns);
+    std::vector<double> flat;
+    for (const auto &row : table)
+      flat.insert(flat.end(), row.begin(), row.end());
+    state.set("statistics/rows", flat);
+    state.set("statistics/n_rows", double(table.size()));
+  }
+
+  void
+  StatisticsFile::load(const SavedState &state)
+  {
+    std::string columns;
+    for (const auto &c : column_names)
+      columns += (columns.empty() ? "" : ",") + c;
+    const std::string &saved = state.get_string("statistics/columns");
+    if (saved != columns)
+      throw InputError("the checkpoint " + state.file() +
+                       " has the statistics columns <" + saved +
+                       ">, this run <" + columns +
+                       ">: resume with the same Postprocess/List of "
+                       "postprocessors.");
+    const auto        &flat      = state.get_vector("statistics/rows");
+    const unsigned int n_columns = column_names.size();
+    std::vector<std::vector<double>> rows;
+    for (unsigned int i = 0; i + n_columns <= flat.size(); i += n_columns)
+      rows.emplace_back(flat.begin() + i, flat.begin() + i + n_columns);
+    set_rows(rows);
   }
 
   void
@@ -512,6 +555,76 @@ namespace impm
         DataOutBase::write_pvd_record(out, grid_records);
       });
     });
+  }
+
+  template <int dim>
+  void
+  OutputWriter<dim>::save(SavedState &state) const
+  {
+    state.set("output/counter", double(counter));
+    // vtu: the PVD records (time and file name of each frame; the names
+    // have no spaces).
+    std::vector<double> times;
+    std::string         particle_files, grid_files;
+    for (unsigned int i = 0; i < particle_records.size(); ++i)
+      {
+        times.push_back(particle_records[i].first);
+        particle_files += (i ? " " : "") + particle_records[i].second;
+        grid_files += (i ? " " : "") + grid_records[i].second;
+      }
+    state.set("output/record_times", times);
+    state.set_string("output/particle_files", particle_files);
+    state.set_string("output/grid_files", grid_files);
+    // hdf5: the XDMF entries (file names, sizes, fields of each frame),
+    // which deal.II's XDMFEntry serializes itself; one line of text.
+    std::ostringstream xdmf;
+    {
+      boost::archive::text_oarchive archive(xdmf);
+      archive << particle_entries << grid_entries;
+    }
+    state.set_string("output/xdmf_entries", xdmf.str());
+  }
+
+  template <int dim>
+  void
+  OutputWriter<dim>::load(const SavedState &state)
+  {
+    counter          = static_cast<unsigned int>(state.get("output/counter"));
+    const auto times = state.get_vector("output/record_times");
+    const auto particle_files =
+      Utilities::split_string_list(state.get_string("output/particle_files"),
+                                   ' ');
+    const auto grid_files =
+      Utilities::split_string_list(state.get_string("output/grid_files"), ' ');
+    if (particle_files.size() != times.size() ||
+        grid_files.size() != times.size())
+      throw InputError("the checkpoint " + state.file() +
+                       ": the output records have " +
+                       std::to_string(times.size()) + " times, " +
+                       std::to_string(particle_files.size()) +
+                       " particle files and " +
+                       std::to_string(grid_files.size()) + " grid files.");
+    particle_records.clear();
+    grid_records.clear();
+    for (unsigned int i = 0; i < times.size(); ++i)
+      {
+        particle_records.emplace_back(times[i], particle_files[i]);
+        grid_records.emplace_back(times[i], grid_files[i]);
+      }
+    particle_entries.clear();
+    grid_entries.clear();
+    std::istringstream xdmf(state.get_string("output/xdmf_entries"));
+    try
+      {
+        boost::archive::text_iarchive archive(xdmf);
+        archive >> particle_entries >> grid_entries;
+      }
+    catch (const std::exception &)
+      {
+        throw InputError("the checkpoint " + state.file() +
+                         ": the entry <output/xdmf_entries> is not "
+                         "readable.");
+      }
   }
 
   template class OutputWriter<1>;

@@ -39,6 +39,14 @@ namespace impm
       strings[name] = text;
     }
 
+    /// The file the state was read from ("" for one being written), for
+    /// the messages of the components that check what they load.
+    const std::string &
+    file() const
+    {
+      return source;
+    }
+
     bool
     has(const std::string &name) const
     {

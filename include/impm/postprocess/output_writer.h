@@ -2,6 +2,7 @@
 
 #include <deal.II/base/data_out_base.h>
 
+#include <impm/checkpoint/saved_state.h>
 #include <impm/grid/background_grid.h>
 #include <impm/methods/explicit/explicit_mpm.h>
 #include <impm/free_surface/level_set.h>
@@ -16,9 +17,6 @@
 namespace impm
 {
   using namespace dealii;
-
-  template <int dim>
-  class Checkpoint;
 
   /**
    * Writes @p path whole or not at all: the content goes to a temporary file
@@ -55,6 +53,17 @@ namespace impm
     /// rows up to its checkpoint).
     void
     set_rows(const std::vector<std::vector<double>> &rows);
+
+    /// The columns and the rows so far, as the entries statistics/columns,
+    /// statistics/n_rows and statistics/rows (doc/checkpoint.md).
+    void
+    save(SavedState &state) const;
+    /// The rows save() wrote, and the file rewritten with them (a resumed
+    /// run keeps the rows up to its checkpoint and drops those the
+    /// interrupted run wrote after it). InputError when the checkpoint has
+    /// other columns (another List of postprocessors).
+    void
+    load(const SavedState &state);
 
   private:
     void
@@ -96,10 +105,19 @@ namespace impm
           const LevelSet<dim>       *level_set = nullptr,
           const std::vector<double> *pressure  = nullptr);
 
-  private:
-    // Saves and restores the frame counter and the PVD records.
-    friend class Checkpoint<dim>;
+    /// The frame counter, the PVD records (vtu) and the XDMF entries (hdf5)
+    /// of the frames so far, as the entries output/... (doc/checkpoint.md),
+    /// so that a resumed run numbers its frames on and its particles.pvd /
+    /// grid.pvd or particles.xdmf / grid.xdmf list every frame, those
+    /// before the checkpoint too.
+    void
+    save(SavedState &state) const;
+    /// Restores what save() wrote; the records are rewritten at the next
+    /// output.
+    void
+    load(const SavedState &state);
 
+  private:
     void
     write_particles(const double               time,
                     const std::string         &base,

@@ -1,0 +1,102 @@
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/utilities.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/postprocess/postprocess_tools.h>
+
+#include <algorithm>
+
+namespace impm
+{
+  namespace postprocess_tools
+  {
+    const char *const axis_names[3] = {"x", "y", "z"};
+
+    template <int dim>
+    std::vector<Point<dim>>
+    parse_point_list(const std::string &text, const std::string &parameter)
+    {
+      std::vector<Point<dim>> result;
+      for (const std::string &item : Utilities::split_string_list(text, ';'))
+        {
+          if (item.empty())
+            continue;
+          const std::vector<std::string> coordinates =
+            Utilities::split_string_list(item, ',');
+          if (coordinates.size() != dim)
+            throw InputError(parameter + " = " + text + ": the point <" +
+                             item + "> has " +
+                             std::to_string(coordinates.size()) +
+                             " coordinates; Dimension = " +
+                             std::to_string(dim) + " needs " +
+                             std::to_string(dim) +
+                             " per point, points separated by ';'.");
+          Point<dim> p;
+          for (unsigned int d = 0; d < dim; ++d)
+            try
+              {
+                p[d] = Utilities::string_to_double(coordinates[d]);
+              }
+            catch (...)
+              {
+                throw InputError(parameter + " = " + text + ": <" +
+                                 coordinates[d] + "> is not a number.");
+              }
+          result.push_back(p);
+        }
+      return result;
+    }
+
+    template <int dim>
+    void
+    require_cell_fields(const SimulationState<dim> &state,
+                        const std::string          &name)
+    {
+      if (state.level_set == nullptr)
+        throw InputError("Postprocess/List of postprocessors names '" + name +
+                         "', which needs the free surface of Method = iMPM "
+                         "or WCMPM.");
+    }
+
+    template <int dim>
+    std::vector<std::pair<double, double>>
+    vertical_column(const SimulationState<dim> &state,
+                    const Point<dim - 1>       &location)
+    {
+      const auto &table = *state.cells;
+      const auto &phi   = state.level_set->phi;
+      std::vector<std::pair<double, double>> column;
+      for (const unsigned int c : table.owned_cells)
+        {
+          bool on_line = true;
+          for (unsigned int k = 0, d = 0; d < dim; ++d)
+            if (d != 1)
+              {
+                const double x = location[k++];
+                on_line &= x >= table.lower[c][d] &&
+                           x < table.lower[c][d] + table.extents[c][d];
+              }
+          if (on_line)
+            column.emplace_back(table.centres[c][1], phi[c]);
+        }
+      std::vector<std::pair<double, double>> all;
+      for (const auto &part :
+           Utilities::MPI::all_gather(state.grid.communicator, column))
+        all.insert(all.end(), part.begin(), part.end());
+      std::sort(all.begin(), all.end());
+      return all;
+    }
+
+#define IMPM_INSTANTIATE(dim)                                                \
+  template std::vector<Point<dim>> parse_point_list<dim>(                    \
+    const std::string &, const std::string &);                               \
+  template void require_cell_fields<dim>(const SimulationState<dim> &,       \
+                                         const std::string &);               \
+  template std::vector<std::pair<double, double>> vertical_column<dim>(      \
+    const SimulationState<dim> &, const Point<dim - 1> &);
+    IMPM_INSTANTIATE(1)
+    IMPM_INSTANTIATE(2)
+    IMPM_INSTANTIATE(3)
+#undef IMPM_INSTANTIATE
+  } // namespace postprocess_tools
+} // namespace impm

@@ -1,0 +1,125 @@
+#include <deal.II/base/mpi.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/postprocess/interface.h>
+#include <impm/postprocess/postprocess_tools.h>
+
+namespace impm
+{
+  /// `pressure probes`: the cell pressure at each of `Points` (the cell
+  /// that holds the point; 0 in air), columns pressure_<i>. Needs the cell
+  /// fields of Method = iMPM or WCMPM.
+  template <int dim>
+  class PressureProbesPostprocessor : public Postprocessor<dim>
+  {
+  public:
+    static void
+    declare_parameters(ParameterHandler &prm);
+    void
+    parse_parameters(ParameterHandler &prm) override;
+
+    std::vector<std::string>
+    column_names() const override;
+    void
+    initialize(const SimulationState<dim> &state) override;
+    std::vector<double>
+    values(const SimulationState<dim> &state) const override;
+
+  private:
+    std::vector<Point<dim>> probes;
+  };
+
+  namespace
+  {
+    template <int dim>
+    bool
+    cell_contains(const CellTable<dim> &table,
+                  const unsigned int    c,
+                  const Point<dim>     &p)
+    {
+      for (unsigned int d = 0; d < dim; ++d)
+        if (p[d] < table.lower[c][d] ||
+            p[d] > table.lower[c][d] + table.extents[c][d])
+          return false;
+      return true;
+    }
+  } // namespace
+
+  template <int dim>
+  void
+  PressureProbesPostprocessor<dim>::declare_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Pressure probes");
+    prm.declare_entry("Points",
+                      "",
+                      Patterns::Anything(),
+                      "Probe positions 'x,y[,z]; ...'; columns pressure_<i>.");
+    prm.leave_subsection();
+  }
+
+  template <int dim>
+  void
+  PressureProbesPostprocessor<dim>::parse_parameters(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Pressure probes");
+    probes = parse_point_list<dim>(prm.get("Points"),
+                                   "Postprocess/Pressure probes/Points");
+    prm.leave_subsection();
+    if (probes.empty())
+      throw InputError("Postprocess/List of postprocessors names "
+                       "'pressure probes' but Postprocess/Pressure "
+                       "probes/Points is empty.");
+  }
+
+  template <int dim>
+  std::vector<std::string>
+  PressureProbesPostprocessor<dim>::column_names() const
+  {
+    std::vector<std::string> names;
+    for (unsigned int i = 0; i < probes.size(); ++i)
+      names.push_back("pressure_" + std::to_string(i));
+    return names;
+  }
+
+  template <int dim>
+  void
+  PressureProbesPostprocessor<dim>::initialize(const SimulationState<dim> &s)
+  {
+    postprocess_tools::require_cell_fields(s, "pressure probes");
+    for (unsigned int i = 0; i < probes.size(); ++i)
+      if (!s.grid.box_contains(probes[i]))
+        throw InputError("Postprocess/Pressure probes/Points: point " +
+                         std::to_string(i) + " lies outside the grid.");
+  }
+
+  template <int dim>
+  std::vector<double>
+  PressureProbesPostprocessor<dim>::values(
+    const SimulationState<dim> &state) const
+  {
+    const auto         &table = *state.cells;
+    std::vector<double> sum(probes.size(), 0.), found(probes.size(), 0.);
+    for (unsigned int i = 0; i < probes.size(); ++i)
+      for (const unsigned int c : table.owned_cells)
+        if (cell_contains(table, c, probes[i]))
+          {
+            // On a face between two cells, the first owned one counts.
+            if (state.level_set->type[c] == CellType::fluid)
+              sum[i] = (*state.pressure)[c];
+            found[i] = 1;
+            break;
+          }
+    // Ties between ranks: the mean of the cells that hold the point.
+    Utilities::MPI::sum(sum, state.grid.communicator, sum);
+    Utilities::MPI::sum(found, state.grid.communicator, found);
+    for (unsigned int i = 0; i < probes.size(); ++i)
+      sum[i] = found[i] > 0 ? sum[i] / found[i] : 0.;
+    return sum;
+  }
+
+  IMPM_REGISTER_POSTPROCESSOR(
+    PressureProbesPostprocessor,
+    "pressure probes",
+    "pressure_<i>: the cell pressure at each of Pressure probes/Points (0 in "
+    "air); iMPM or WCMPM.")
+} // namespace impm
