@@ -60,7 +60,7 @@ namespace impm
     statistics = std::make_unique<StatisticsFile>(directory + "/statistics.csv",
                                                   columns,
                                                   communicator);
-    if (postprocessors.output_format != "none")
+    if (postprocessors.output_format != OutputFormat::none)
       writer = std::make_unique<OutputWriter<dim>>(directory,
                                                    communicator,
                                                    postprocessors.output_format);
@@ -298,10 +298,12 @@ namespace impm
   Simulator<dim>::finish_resume()
   {
     start_wall_time -= resumed_state.get("wall_time");
+    // The postprocessors first: a list that differs is named by them, before
+    // the statistics columns differ.
+    postprocessors.load(resumed_state);
     statistics->load(resumed_state);
     if (writer)
       writer->load(resumed_state);
-    postprocessors.load(resumed_state);
   }
 
   // The class is instantiated in simulator.cc; these are its members

@@ -15,7 +15,7 @@
 #include <impm/methods/explicit/explicit_mpm.h>
 #include <impm/particles/gimp.h>
 #include <impm/particles/material_points.h>
-#include <impm/postprocess/postprocessors.h>
+#include <impm/postprocess/interface.h>
 
 #include <functional>
 #include <memory>
@@ -141,6 +141,7 @@ namespace impm
       virtual void
       fill_state(SimulationState<dim> &state) const
       {
+        state.material   = &scene.material;
         state.nodal_mass = &mpm.mass;
       }
 

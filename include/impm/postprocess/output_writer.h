@@ -18,6 +18,18 @@ namespace impm
 {
   using namespace dealii;
 
+  /// `Postprocess/Output format`.
+  enum class OutputFormat
+  {
+    vtu,  ///< VTU pieces per rank with PVD records
+    hdf5, ///< one parallel HDF5 file per frame with XDMF records
+    none  ///< statistics.csv only
+  };
+
+  /// The parameter value of @p format: vtu, hdf5, none.
+  std::string
+  output_format_name(const OutputFormat format);
+
   /**
    * Writes @p path whole or not at all: the content goes to a temporary file
    * that is renamed onto @p path. Throws OutputError on failure (this rank).
@@ -54,11 +66,14 @@ namespace impm
     void
     set_rows(const std::vector<std::vector<double>> &rows);
 
-    /// The columns and rows so far, by name (doc/checkpoint.md). load()
-    /// throws InputError for other columns, and rewrites the file with the
-    /// rows up to the checkpoint.
+    /// The columns and the rows so far, as the entries statistics/columns,
+    /// statistics/n_rows and statistics/rows (doc/checkpoint.md).
     void
     save(SavedState &state) const;
+    /// The rows save() wrote, and the file rewritten with them (a resumed
+    /// run keeps the rows up to its checkpoint and drops those the
+    /// interrupted run wrote after it). InputError when the checkpoint has
+    /// other columns (another List of postprocessors).
     void
     load(const SavedState &state);
 
@@ -87,10 +102,10 @@ namespace impm
   class OutputWriter
   {
   public:
-    /// @p format is "vtu" or "hdf5".
+    /// @p format is vtu or hdf5.
     OutputWriter(const std::string &directory,
                  MPI_Comm           comm,
-                 const std::string &format = "vtu");
+                 const OutputFormat format = OutputFormat::vtu);
 
     /// Fluids also pass the level set and the cell pressure, written as
     /// the grid's cell fields pressure, level_set and cell_type.
@@ -102,9 +117,15 @@ namespace impm
           const LevelSet<dim>       *level_set = nullptr,
           const std::vector<double> *pressure  = nullptr);
 
-    /// The frame counter and the time-series records, by name.
+    /// The frame counter, the PVD records (vtu) and the XDMF entries (hdf5)
+    /// of the frames so far, as the entries output/... (doc/checkpoint.md),
+    /// so that a resumed run numbers its frames on and its particles.pvd /
+    /// grid.pvd or particles.xdmf / grid.xdmf list every frame, those
+    /// before the checkpoint too.
     void
     save(SavedState &state) const;
+    /// Restores what save() wrote; the records are rewritten at the next
+    /// output.
     void
     load(const SavedState &state);
 
@@ -123,7 +144,7 @@ namespace impm
 
     std::string                                 directory;
     MPI_Comm                                    communicator;
-    std::string                                 format;
+    OutputFormat                                format;
     unsigned int                                counter = 0;
     std::vector<std::pair<double, std::string>> particle_records, grid_records;
     /// The frames so far (time, entry) of particles.xdmf and grid.xdmf

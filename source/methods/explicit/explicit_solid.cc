@@ -1,4 +1,3 @@
-#include <impm/materials/linear_elastic.h>
 #include <impm/methods/explicit/explicit_solid.h>
 
 namespace impm
@@ -51,16 +50,6 @@ namespace impm
     ExplicitSolid<dim>::uses_critical_time_step() const
     {
       return this->scene.time_stepping.fixed_time_step == 0;
-    }
-
-    template <int dim>
-    void
-    ExplicitSolid<dim>::fill_state(SimulationState<dim> &state) const
-    {
-      Interface<dim>::fill_state(state);
-      // The strain energy of the elastic law.
-      state.material =
-        dynamic_cast<const LinearElastic<dim> *>(&this->scene.material);
     }
 
     template class ExplicitSolid<1>;

@@ -30,9 +30,6 @@ namespace impm
 
       bool
       uses_critical_time_step() const override;
-
-      void
-      fill_state(SimulationState<dim> &state) const override;
     };
   } // namespace Methods
 } // namespace impm
