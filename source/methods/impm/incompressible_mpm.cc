@@ -104,6 +104,13 @@ namespace impm
       , fluid(fluid)
       , gravity(gravity)
   {
+    // The engine's internal force: the deviatoric stress only, the pressure
+    // comes from the Poisson problem (seed 1 eq. 26-27); none at all for an
+    // inviscid fluid.
+    mpm.internal_force = fluid.viscosity > 0 ?
+                           ExplicitMPM<dim>::InternalForce::deviatoric :
+                           ExplicitMPM<dim>::InternalForce::none;
+    mpm.viscosity      = fluid.viscosity;
     pressure_problem.boundary_types = grid.boundary_types;
     if (fluid.surface_tension > 0) // eq. 42: p_fs = p_air + gamma kappa
       pressure_problem.surface_pressure = [this](const unsigned int f,
@@ -179,10 +186,6 @@ namespace impm
   {
     Timer timer;
     update_dof_cache();
-    mpm.internal_force = fluid.viscosity > 0
-                           ? ExplicitMPM<dim>::InternalForce::deviatoric
-                           : ExplicitMPM<dim>::InternalForce::none;
-    mpm.viscosity      = fluid.viscosity;
     // 3, first: the free surface needs the points only, and it gives the
     // cells this step visits (LevelSet::region).
     update_free_surface();
