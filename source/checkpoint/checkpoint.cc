@@ -6,7 +6,7 @@
 #include <impm/checkpoint/checkpoint.h>
 #include <impm/core/exceptions.h>
 #include <impm/core/phase_timer.h>
-#include <impm/postprocess/output_writer.h>
+#include <impm/core/file_tools.h>
 
 #include <boost/archive/text_iarchive.hpp>
 #include <boost/archive/text_oarchive.hpp>

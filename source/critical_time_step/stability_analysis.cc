@@ -4,7 +4,7 @@
 #include <deal.II/lac/lapack_full_matrix.h>
 
 #include <impm/core/exceptions.h>
-#include <impm/postprocess/output_writer.h>
+#include <impm/core/file_tools.h>
 #include <impm/particles/shape_functions.h>
 #include <impm/critical_time_step/stability_analysis.h>
 

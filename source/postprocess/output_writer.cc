@@ -9,6 +9,7 @@
 #include <impm/core/exceptions.h>
 #include <impm/particles/particle_properties.h>
 #include <impm/postprocess/output_writer.h>
+#include <impm/core/file_tools.h>
 
 // XDMFEntry::serialize() and the containers around it.
 #include <boost/archive/text_iarchive.hpp>
@@ -26,126 +27,6 @@
 
 namespace impm
 {
-  void
-  write_file_atomically(const std::string                         &path,
-                        const std::function<void(std::ostream &)> &writer)
-  {
-    const std::string temporary = path + ".tmp";
-    {
-      std::ofstream out(temporary);
-      if (!out)
-        throw OutputError("cannot open " + temporary + " for writing");
-      writer(out);
-      out.flush();
-      if (!out)
-        throw OutputError("writing " + temporary + " failed");
-    }
-    if (std::rename(temporary.c_str(), path.c_str()) != 0)
-      throw OutputError("cannot rename " + temporary + " to " + path);
-  }
-
-  namespace
-  {
-    /// Runs @p writer on this rank and turns a failure on any rank into an
-    /// OutputError on all, so that no rank waits forever on another.
-    void
-    collective_write(MPI_Comm comm, const std::function<void()> &writer)
-    {
-      std::string error;
-      try
-        {
-          writer();
-        }
-      catch (const OutputError &e)
-        {
-          error = e.what();
-        }
-      std::string all;
-      for (const auto &e : Utilities::MPI::all_gather(comm, error))
-        if (!e.empty())
-          all += (all.empty() ? "" : "; ") + e;
-      if (!all.empty())
-        throw OutputError(all);
-    }
-  } // namespace
-
-  StatisticsFile::StatisticsFile(const std::string              &path,
-                                 const std::vector<std::string> &columns,
-                                 MPI_Comm                        comm)
-      : path(path)
-      , column_names(columns)
-      , communicator(comm)
-  {}
-
-  void
-  StatisticsFile::add_row(const std::vector<double> &values)
-  {
-    table.push_back(values);
-    write();
-  }
-
-  void
-  StatisticsFile::set_rows(const std::vector<std::vector<double>> &rows)
-  {
-    table = rows;
-    write();
-  }
-
-  void
-  StatisticsFile::save(SavedState &state) const
-  {
-    std::string columns;
-    for (const auto &c : column_names)
-      columns += (columns.empty() ? "" : ",") + c;
-    state.set_string("statistics/columns", columns);
-    std::vector<double> flat;
-    for (const auto &row : table)
-      flat.insert(flat.end(), row.begin(), row.end());
-    state.set("statistics/rows", flat);
-    state.set("statistics/n_rows", double(table.size()));
-  }
-
-  void
-  StatisticsFile::load(const SavedState &state)
-  {
-    std::string columns;
-    for (const auto &c : column_names)
-      columns += (columns.empty() ? "" : ",") + c;
-    const std::string &saved = state.get_string("statistics/columns");
-    if (saved != columns)
-      throw InputError("the checkpoint " + state.source() +
-                       " has the statistics columns <" + saved +
-                       ">, this run <" + columns +
-                       ">: resume with the same Postprocess/List of "
-                       "postprocessors.");
-    const auto        &flat      = state.get_vector("statistics/rows");
-    const unsigned int n_columns = column_names.size();
-    std::vector<std::vector<double>> rows;
-    for (unsigned int i = 0; i + n_columns <= flat.size(); i += n_columns)
-      rows.emplace_back(flat.begin() + i, flat.begin() + i + n_columns);
-    set_rows(rows);
-  }
-
-  void
-  StatisticsFile::write() const
-  {
-    collective_write(communicator, [&]() {
-      if (Utilities::MPI::this_mpi_process(communicator) != 0)
-        return;
-      write_file_atomically(path, [&](std::ostream &out) {
-        for (unsigned int c = 0; c < column_names.size(); ++c)
-          out << (c ? "," : "") << column_names[c];
-        out << '\n' << std::setprecision(12);
-        for (const auto &row : table)
-          {
-            for (unsigned int c = 0; c < row.size(); ++c)
-              out << (c ? "," : "") << row[c];
-            out << '\n';
-          }
-      });
-    });
-  }
-
   namespace
   {
     /// The material points as dim-0 patches, with the fields INTERFACE.md

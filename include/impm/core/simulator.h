@@ -19,6 +19,7 @@
 #include <impm/particles/material_points.h>
 #include <impm/postprocess/output_writer.h>
 #include <impm/postprocess/postprocessors.h>
+#include <impm/postprocess/statistics_file.h>
 
 #include <memory>
 #include <optional>

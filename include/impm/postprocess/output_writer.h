@@ -31,63 +31,6 @@ namespace impm
   output_format_name(const OutputFormat format);
 
   /**
-   * Writes @p path whole or not at all: the content goes to a temporary file
-   * that is renamed onto @p path. Throws OutputError on failure (this rank).
-   */
-  void
-  write_file_atomically(const std::string                         &path,
-                        const std::function<void(std::ostream &)> &writer);
-
-  /**
-   * statistics.csv: one header line, one row per output time (INTERFACE.md).
-   * Rank 0 keeps the rows and rewrites the file whole at each row, so the
-   * file on disk is always complete.
-   */
-  class StatisticsFile
-  {
-  public:
-    StatisticsFile(const std::string              &path,
-                   const std::vector<std::string> &columns,
-                   MPI_Comm                        comm);
-    void
-    add_row(const std::vector<double> &values);
-    const std::vector<std::string> &
-    columns() const
-    {
-      return column_names;
-    }
-    const std::vector<std::vector<double>> &
-    rows() const
-    {
-      return table;
-    }
-    /// Replaces the rows and rewrites the file (a resumed run keeps the
-    /// rows up to its checkpoint).
-    void
-    set_rows(const std::vector<std::vector<double>> &rows);
-
-    /// The columns and the rows so far, as the entries statistics/columns,
-    /// statistics/n_rows and statistics/rows (doc/checkpoint.md).
-    void
-    save(SavedState &state) const;
-    /// The rows save() wrote, and the file rewritten with them (a resumed
-    /// run keeps the rows up to its checkpoint and drops those the
-    /// interrupted run wrote after it). InputError when the checkpoint has
-    /// other columns (another List of postprocessors).
-    void
-    load(const SavedState &state);
-
-  private:
-    void
-    write() const;
-
-    std::string                      path;
-    std::vector<std::string>         column_names;
-    std::vector<std::vector<double>> table;
-    MPI_Comm                         communicator;
-  };
-
-  /**
    * Output of the material points and the grid for ParaView, in one of two
    * formats (Postprocess/Output format):
    * - vtu: particles_NNNNN.pvtu / grid_NNNNN.pvtu (one .vtu piece per rank)

@@ -1,0 +1,90 @@
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/utilities.h>
+
+#include <impm/core/exceptions.h>
+#include <impm/core/file_tools.h>
+#include <impm/postprocess/statistics_file.h>
+
+#include <iomanip>
+#include <sstream>
+
+namespace impm
+{
+  StatisticsFile::StatisticsFile(const std::string              &path,
+                                 const std::vector<std::string> &columns,
+                                 MPI_Comm                        comm)
+      : path(path)
+      , column_names(columns)
+      , communicator(comm)
+  {}
+
+  void
+  StatisticsFile::add_row(const std::vector<double> &values)
+  {
+    table.push_back(values);
+    write();
+  }
+
+  void
+  StatisticsFile::set_rows(const std::vector<std::vector<double>> &rows)
+  {
+    table = rows;
+    write();
+  }
+
+  void
+  StatisticsFile::save(SavedState &state) const
+  {
+    std::string columns;
+    for (const auto &c : column_names)
+      columns += (columns.empty() ? "" : ",") + c;
+    state.set_string("statistics/columns", columns);
+    std::vector<double> flat;
+    for (const auto &row : table)
+      flat.insert(flat.end(), row.begin(), row.end());
+    state.set("statistics/rows", flat);
+    state.set("statistics/n_rows", double(table.size()));
+  }
+
+  void
+  StatisticsFile::load(const SavedState &state)
+  {
+    std::string columns;
+    for (const auto &c : column_names)
+      columns += (columns.empty() ? "" : ",") + c;
+    const std::string &saved = state.get_string("statistics/columns");
+    if (saved != columns)
+      throw InputError("the checkpoint " + state.source() +
+                       " has the statistics columns <" + saved +
+                       ">, this run <" + columns +
+                       ">: resume with the same Postprocess/List of "
+                       "postprocessors.");
+    const auto        &flat      = state.get_vector("statistics/rows");
+    const unsigned int n_columns = column_names.size();
+    std::vector<std::vector<double>> rows;
+    for (unsigned int i = 0; i + n_columns <= flat.size(); i += n_columns)
+      rows.emplace_back(flat.begin() + i, flat.begin() + i + n_columns);
+    set_rows(rows);
+  }
+
+  void
+  StatisticsFile::write() const
+  {
+    collective_write(communicator, [&]() {
+      if (Utilities::MPI::this_mpi_process(communicator) != 0)
+        return;
+      write_file_atomically(path, [&](std::ostream &out) {
+        for (unsigned int c = 0; c < column_names.size(); ++c)
+          out << (c ? "," : "") << column_names[c];
+        out << '\n' << std::setprecision(12);
+        for (const auto &row : table)
+          {
+            for (unsigned int c = 0; c < row.size(); ++c)
+              out << (c ? "," : "") << row[c];
+            out << '\n';
+          }
+      });
+    });
+  }
+
+} // namespace impm
