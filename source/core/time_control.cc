@@ -73,9 +73,10 @@ namespace impm
   void
   TimeControl::start_progress()
   {
-    next_progress_time = 0.05 * end_time;
-    while (next_progress_time <= time)
-      next_progress_time += 0.05 * end_time;
+    // The first multiple of 5 % after the present time, by division (a
+    // loop of additions never ends for a time far beyond End time).
+    const double every = 0.05 * end_time;
+    next_progress_time = (std::floor(std::max(time, 0.) / every) + 1) * every;
     last_progress_wall = 0;
   }
 
@@ -102,8 +103,8 @@ namespace impm
     else
       out << line.str() << std::endl;
     last_progress_wall = wall_time;
-    while (next_progress_time <= time)
-      next_progress_time += 0.05 * end_time;
+    const double every = 0.05 * end_time;
+    next_progress_time = (std::floor(time / every) + 1) * every;
   }
 
   void
@@ -120,8 +121,14 @@ namespace impm
   void
   TimeControl::load(const SavedState &state)
   {
-    time        = state.get("time");
-    step        = static_cast<unsigned long long>(state.get("step"));
+    time = state.get("time");
+    const double saved_step = state.get("step");
+    if (!(time >= 0) || !(saved_step >= 0) || saved_step != std::floor(saved_step))
+      throw InputError("the checkpoint " + state.source() +
+                       ": entries <time> = " + dealii::Utilities::to_string(time) +
+                       " and <step> = " + dealii::Utilities::to_string(saved_step) +
+                       " must be >= 0, the step a whole number.");
+    step        = static_cast<unsigned long long>(saved_step);
     dt          = state.get("dt");
     next_output = state.get("next_output");
     // smallest_dt is infinite before the first full step.
