@@ -400,6 +400,39 @@ namespace impm
                                  "cell_type",
                                  DataOut<dim>::type_cell_data);
       }
+    // The frame shows the cells where the grid carries the solution, those
+    // with nodal mass at a vertex (the cells with points and the ring
+    // around them): the empty rest of the box costs no output
+    // (doc/output.md).
+    std::vector<bool>                    shown(tria.n_active_cells(), false);
+    std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
+    for (const auto &cell : grid.dof_handler.active_cell_iterators())
+      if (cell->is_locally_owned())
+        {
+          cell->get_dof_indices(dofs);
+          for (const auto dof : dofs)
+            if (mpm.mass(dof) > 0)
+              {
+                shown[cell->active_cell_index()] = true;
+                break;
+              }
+        }
+    using cell_iterator = typename Triangulation<dim>::cell_iterator;
+    const auto next_shown = [&shown](const Triangulation<dim> &t,
+                                     cell_iterator             cell) {
+      const auto end = t.end();
+      while (cell != end &&
+             !(cell->is_active() && shown[cell->active_cell_index()]))
+        ++cell;
+      return cell;
+    };
+    data_out.set_cell_selection(
+      [next_shown](const Triangulation<dim> &t) {
+        return next_shown(t, t.begin_active());
+      },
+      [next_shown](const Triangulation<dim> &t, const cell_iterator &cell) {
+        return next_shown(t, std::next(cell));
+      });
     data_out.build_patches(grid.mapping);
     if (format == OutputFormat::hdf5)
       {

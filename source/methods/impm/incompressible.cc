@@ -154,7 +154,11 @@ namespace impm
           << " CG iterations on average, " << (assembly + setup + cg) * per_cell
           << " us per fluid cell (assembly " << assembly * per_cell
           << ", preconditioner " << setup * per_cell << ", CG " << cg * per_cell
-          << "), preconditioner set up " << pp.n_setups << " times; level set "
+          << "), matrix of the fluid cells and " << pp.superset_layers
+          << " layers around them built " << pp.n_supersets
+          << " times, preconditioner set up " << pp.n_setups
+          << " times and recomputed on kept aggregates " << pp.n_recomputes
+          << " times; level set "
           << level_set_wall * per_cell << " us per fluid cell; "
           << std::setprecision(2)
           << 100 * (assembly + setup + cg) /

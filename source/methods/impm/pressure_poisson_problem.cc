@@ -54,10 +54,10 @@ namespace impm
     if (face.group_end == face.group_begin || face.neighbor < 0)
       return false;
     const unsigned int coarse = face.relation == 2 ? cell : face.neighbor;
-    if (global_index[coarse] < 0)
+    if (!fluid[coarse])
       return false;
     for (unsigned int g = face.group_begin; g < face.group_end; ++g)
-      if (global_index[table.group_cells[g]] < 0)
+      if (!fluid[table.group_cells[g]])
         return false;
     return true;
   }
@@ -136,40 +136,85 @@ namespace impm
     std::optional<PhaseTimer> phase;
     phase.emplace(timer_output, "assembly");
 
-    // Number the fluid cells: owned ones contiguously per rank.
-    global_index.assign(n, -1);
-    int n_local = 0;
-    for (const unsigned int c : level_set.owned_region)
+    // The fluid cells, owned and ghost ones.
+    fluid.assign(n, 0);
+    int n_fluid = 0;
+    for (const unsigned int c : level_set.region)
       if (level_set.type[c] == CellType::fluid)
-        global_index[c] = n_local++;
-    int offset = 0;
-    MPI_Exscan(&n_local, &offset, 1, MPI_INT, MPI_SUM, comm);
-    if (Utilities::MPI::this_mpi_process(comm) == 0)
-      offset = 0;
+        fluid[c] = 1;
     for (const unsigned int c : level_set.owned_region)
-      if (global_index[c] >= 0)
-        global_index[c] += offset;
-    table.exchange_to_ghosts(global_index);
-    const int n_global = Utilities::MPI::sum(n_local, comm);
+      n_fluid += fluid[c];
+    const int n_global_fluid = Utilities::MPI::sum(n_fluid, comm);
 
     pressure.resize(n);
     std::vector<double> old_pressure = pressure;
     std::fill(pressure.begin(), pressure.end(), 0.);
-    if (n_global == 0)
+    if (n_global_fluid == 0)
       {
         last_iterations = 0;
         return 0;
       }
 
-    const bool same_cells =
-      !Utilities::MPI::logical_or(global_index != previous_global_index,
-                                  comm) &&
-      matrix.m() == static_cast<unsigned int>(n_global) &&
-      table.generation == previous_generation;
+    // The matrix has one row per cell of a superset of the fluid cells:
+    // the fluid cells when it was built and `superset_layers` layers of
+    // face neighbours around them. A cell of the superset that is not fluid
+    // has the decoupled row diag = sum T_f, p = 0. The sparsity pattern,
+    // and with `Reuse preconditioner` the AMG hierarchy, are kept while
+    // every fluid cell is in the superset and the grid stays the same: the
+    // surface moves by less than a cell per step, so the superset lasts
+    // several steps where the set of fluid cells changes at every one
+    // (doc/incompressible_mpm.md, the pressure solve).
+    bool in_superset = global_index.size() == n;
+    for (const unsigned int c : level_set.owned_region)
+      if (fluid[c] && in_superset && global_index[c] < 0)
+        in_superset = false;
+    const bool same_superset =
+      !Utilities::MPI::logical_or(!in_superset ||
+                                    table.generation != previous_generation ||
+                                    matrix.m() == 0,
+                                  comm);
     previous_generation = table.generation;
-    if (!same_cells)
+    if (!same_superset)
       {
-        owned_rows = IndexSet(n_global);
+        // The superset: the fluid cells and their face neighbours, layer
+        // by layer, the owners' marks going to the ghosts before the next
+        // layer so that the set is the same on any number of ranks.
+        std::vector<int> member(fluid.begin(), fluid.end());
+        for (unsigned int layer = 0; layer < superset_layers; ++layer)
+          {
+            std::vector<int> next = member;
+            for (const unsigned int c : level_set.owned_region)
+              if (!member[c])
+                for (auto f = table.faces_begin(c); f != table.faces_end(c);
+                     ++f)
+                  {
+                    if (f->neighbor >= 0 && member[f->neighbor])
+                      next[c] = 1;
+                    for (unsigned int g = f->group_begin; g < f->group_end;
+                         ++g)
+                      if (member[table.group_cells[g]])
+                        next[c] = 1;
+                  }
+            member.swap(next);
+            table.exchange_to_ghosts(member);
+          }
+        // Number the owned cells of the superset contiguously per rank.
+        global_index.assign(n, -1);
+        int n_local = 0;
+        for (const unsigned int c : level_set.owned_region)
+          if (member[c])
+            global_index[c] = n_local++;
+        int offset = 0;
+        MPI_Exscan(&n_local, &offset, 1, MPI_INT, MPI_SUM, comm);
+        if (Utilities::MPI::this_mpi_process(comm) == 0)
+          offset = 0;
+        for (const unsigned int c : level_set.owned_region)
+          if (global_index[c] >= 0)
+            global_index[c] += offset;
+        table.exchange_to_ghosts(global_index);
+        const int n_rows = Utilities::MPI::sum(n_local, comm);
+
+        owned_rows = IndexSet(n_rows);
         owned_rows.add_range(offset, offset + n_local);
         owned_rows.compress();
         TrilinosWrappers::SparsityPattern sparsity(owned_rows,
@@ -190,11 +235,13 @@ namespace impm
                 }
             }
         sparsity.compress();
+        // The hierarchy's smoothers refer to the matrix: it goes first.
+        preconditioner.reset();
         matrix.reinit(sparsity);
         solution.reinit(owned_rows, comm);
         rhs.reinit(owned_rows, comm);
+        ++n_supersets;
       }
-    previous_global_index = global_index;
 
     // Rows: two-point fluxes, ghost-fluid Dirichlet terms (eq. 40-41).
     matrix = 0;
@@ -205,6 +252,18 @@ namespace impm
         const int row = global_index[c];
         if (row < 0)
           continue;
+        if (!fluid[c])
+          {
+            // A cell of the superset outside the fluid: p = 0, decoupled,
+            // with the diagonal of a fluid cell of its size.
+            double diagonal = 0;
+            for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+              diagonal += f->area / f->distance;
+            matrix.set(row, row, diagonal);
+            rhs(row)      = 0;
+            solution(row) = 0;
+            continue;
+          }
         columns.assign(1, row);
         values.assign(1, 0.);
         double volume = 1;
@@ -255,9 +314,9 @@ namespace impm
                   }
                 continue;
               }
-            const int column = global_index[f->neighbor];
-            if (column >= 0)
+            if (fluid[f->neighbor])
               {
+                const int column = global_index[f->neighbor];
                 values[0] += T;
                 columns.push_back(column);
                 values.push_back(-T);
@@ -292,6 +351,12 @@ namespace impm
           data.elliptic              = true;
           data.higher_order_elements = false;
           data.smoother_sweeps       = 2;
+          // The kept hierarchy is recomputed on the new matrix every step
+          // (reinit below); with Chebyshev smoothing such a recomputed
+          // hierarchy still failed CG most steps of the dam break, with
+          // symmetric Gauss-Seidel it needs 6 iterations where a new one
+          // needed 9 with Chebyshev.
+          data.smoother_type = "symmetric Gauss-Seidel";
           data.aggregation_threshold = 0.02;
           amg->initialize(matrix, data);
           preconditioner = std::move(amg);
@@ -306,16 +371,30 @@ namespace impm
       ++n_setups;
       setup_time += setup_timer.wall_time();
     };
-    // A kept hierarchy is only as good as the matrix it was built from:
-    // the ghost-fluid diagonal T / theta changes while the fluid cells stay
-    // the same (benchmarks/pressure_solve found CG failing after a few
-    // steps). So a reused hierarchy gets a budget of 2 x + 10 the
-    // iterations of its own first solve; past it, or when the budget is
-    // exceeded, it is rebuilt and the solve repeated.
+    // The hierarchy is built anew with the superset. While the superset
+    // stays, its aggregates are kept and the rest (the prolongation, the
+    // coarse matrices, the smoothers) recomputed from the present matrix
+    // (ML's ReComputePreconditioner): a hierarchy kept as it was is only as
+    // good as the matrix it was built from, since the ghost-fluid diagonal
+    // T / theta and the cells that became fluid change the matrix, and
+    // benchmarks/pressure_solve found CG diverging with it. A recomputed
+    // hierarchy still gets a budget of 2 x + 10 the iterations of the
+    // first solve after the set-up; past it, it is built anew and the solve
+    // repeated, and it is built anew for the next step once CG needs more
+    // than 1.5 x + 5.
     bool reused =
-      same_cells && reuse_preconditioner && preconditioner && !rebuild_next;
+      same_superset && reuse_preconditioner && preconditioner && !rebuild_next;
     if (!reused)
       set_up_preconditioner();
+    else if (use_amg)
+      {
+        Timer      setup_timer;
+        PhaseTimer setup_phase(timer_output, "AMG set-up");
+        static_cast<TrilinosWrappers::PreconditionAMG &>(*preconditioner)
+          .reinit();
+        ++n_recomputes;
+        setup_time += setup_timer.wall_time();
+      }
     rebuild_next = false;
 
     const double rhs_norm   = rhs.l2_norm();
@@ -344,7 +423,7 @@ namespace impm
         catch (const SolverControl::NoConvergence &e)
           {
             if (!reused)
-              throw_not_converged(n_global,
+              throw_not_converged(n_global_fluid,
                                   e.last_step,
                                   e.last_residual,
                                   relative_tolerance * rhs_norm);
@@ -361,7 +440,7 @@ namespace impm
               }
             catch (const SolverControl::NoConvergence &e2)
               {
-                throw_not_converged(n_global,
+                throw_not_converged(n_global_fluid,
                                     e2.last_step,
                                     e2.last_residual,
                                     relative_tolerance * rhs_norm);
@@ -378,13 +457,13 @@ namespace impm
     phase.reset();
 
     for (const unsigned int c : level_set.owned_region)
-      if (global_index[c] >= 0)
+      if (fluid[c])
         pressure[c] = solution(global_index[c]);
     table.exchange_to_ghosts(pressure);
 
     last_iterations = iterations;
     total_iterations += iterations;
-    total_fluid_cells += n_global;
+    total_fluid_cells += n_global_fluid;
     ++n_solves;
     return iterations;
   }
@@ -400,6 +479,8 @@ namespace impm
     state.set("pressure_total_fluid_cells", total_fluid_cells);
     state.set("pressure_n_solves", n_solves);
     state.set("pressure_n_setups", n_setups);
+    state.set("pressure_n_supersets", n_supersets);
+    state.set("pressure_n_recomputes", n_recomputes);
     state.set("pressure_last_iterations", last_iterations);
   }
 
@@ -414,6 +495,8 @@ namespace impm
     total_fluid_cells = state.get("pressure_total_fluid_cells");
     n_solves          = state.get("pressure_n_solves");
     n_setups          = state.get("pressure_n_setups");
+    n_supersets       = state.get("pressure_n_supersets");
+    n_recomputes      = state.get("pressure_n_recomputes");
     last_iterations   = state.get("pressure_last_iterations");
   }
 
@@ -422,7 +505,7 @@ namespace impm
   PressurePoissonProblem<dim>::reset_preconditioner()
   {
     preconditioner.reset();
-    previous_global_index.clear();
+    global_index.clear();
     rebuild_next           = false;
     iterations_after_setup = 0;
   }

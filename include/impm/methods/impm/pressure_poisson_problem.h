@@ -43,12 +43,14 @@ namespace impm
    * behind free and open faces is air, with the surface on the face.
    *
    * The matrix is symmetric positive definite whenever every fluid region
-   * touches air; it is solved by CG with Trilinos ML (AMG) or Jacobi. The
-   * sparsity pattern, and with `Reuse preconditioner` the AMG hierarchy, are
-   * kept while the fluid cells stay the same and CG needs no more than
-   * 1.5 x + 5 the iterations of the hierarchy's first solve (the surface
-   * terms change the matrix even then); a reused hierarchy that exceeds
-   * 2 x + 10 is rebuilt at once and the solve repeated.
+   * touches air; it is solved by CG with Trilinos ML (AMG, symmetric
+   * Gauss-Seidel smoothing) or Jacobi. The matrix has a row for every cell
+   * of a superset of the fluid cells (the fluid cells and `superset_layers`
+   * layers of face neighbours when it was built; the others have decoupled
+   * rows with p = 0), so its sparsity pattern and the AMG aggregates last
+   * while the fluid stays in the superset and the grid is the same; with
+   * `Reuse preconditioner` the hierarchy is then recomputed on the kept
+   * aggregates instead of built anew, within an iteration budget (solve()).
    */
   template <int dim>
   class PressurePoissonProblem
@@ -147,6 +149,12 @@ namespace impm
     /// The run's per-phase timer (assembly, AMG set-up, CG); none when null.
     TimerOutput *timer_output = nullptr;
     unsigned int       n_setups          = 0;
+    unsigned int       n_recomputes      = 0;
+    /// How often the superset of the fluid cells (the matrix's rows and
+    /// sparsity pattern) was built.
+    unsigned int       n_supersets       = 0;
+    /// Layers of face neighbours around the fluid cells in the superset.
+    static constexpr unsigned int superset_layers = 3;
     unsigned int       last_iterations   = 0;
 
     /// The solve counters and timings, by name (doc/checkpoint.md).
@@ -174,8 +182,10 @@ namespace impm
     unsigned int iterations_after_setup = 0;
     bool         rebuild_next           = false;
 
+    /// 1 for the fluid cells of the present solve (owned and ghost).
+    std::vector<unsigned char>               fluid;
+    /// The matrix row of each cell of the superset, -1 elsewhere.
     std::vector<int>                         global_index;
-    std::vector<int>                         previous_global_index;
     unsigned int                             previous_generation = 0;
     IndexSet                                 owned_rows;
     TrilinosWrappers::SparseMatrix           matrix;
