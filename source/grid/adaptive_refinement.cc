@@ -450,6 +450,8 @@ namespace impm
         id++,
         p.cell,
         ArrayView<const double>(p.properties.data(), p.properties.size()));
+    // The global count has changed (the sort does not count again).
+    points.handler.update_cached_numbers();
     // New and moved points find their cells (the reference locations of
     // every point are recomputed).
     points.sort_into_cells(grid, table, time);

@@ -440,8 +440,15 @@ namespace impm
                   << time << "; reduce the time step. ";
       }
 
-    // Collective (it updates the counts) even with nothing to remove.
-    handler.remove_particles(leaving);
+    // One by one, the last first (the iterators before it stay valid):
+    // ParticleHandler::remove_particles ends in update_cached_numbers(),
+    // which rebuilds its list of cells over every cell of the grid once a
+    // point entered an empty cell, and so made the sort's cost follow the
+    // box, not the points (doc/performance.md). The local count is kept by
+    // remove_particle and insert_particle; the global one changes only by
+    // the points that left through open faces.
+    for (auto p = leaving.rbegin(); p != leaving.rend(); ++p)
+      handler.remove_particle(*p);
     const auto insert = [&](const unsigned int c, const double *data) {
       Point<dim> x, xi;
       for (unsigned int d = 0; d < dim; ++d)
@@ -475,7 +482,10 @@ namespace impm
               insert(cell->active_cell_index(), data.data() + i + n_id);
             }
       }
-    handler.update_cached_numbers();
+    const unsigned long long removed_everywhere =
+      Utilities::MPI::sum(removed, grid.communicator);
+    if (removed_everywhere > 0)
+      handler.update_cached_numbers();
 
     // Without compaction the particle loops of
     // benchmarks/explicit_3d.prm were 2.7 times slower after 100 steps. A
@@ -491,7 +501,7 @@ namespace impm
         moved_since_compaction = 0;
       }
 
-    n_removed_total += Utilities::MPI::sum(removed, grid.communicator);
+    n_removed_total += removed_everywhere;
     // The messages are gathered only when there is one: the gather of
     // strings costs more than the rest of the sort of a small scene.
     if (Utilities::MPI::max(failure.str().empty() ? 0u : 1u,
