@@ -55,6 +55,15 @@ namespace impm
         }
       return u;
     }
+
+    /// The edge of a cube of volume @p v: sqrt and cbrt, not pow(v, 1/dim),
+    /// which was a tenth of the level set's cost.
+    template <int dim>
+    double
+    edge_of_volume(const double v)
+    {
+      return dim == 1 ? v : dim == 2 ? std::sqrt(v) : std::cbrt(v);
+    }
   } // namespace
 
   template <int dim>
@@ -71,7 +80,6 @@ namespace impm
     //    over the points of each cell and its vertex neighbours.
     d.assign(table.n_cells(), infinity);
     std::vector<unsigned int> near; // the cells with d: the first layer
-    const double              exponent = 1. / dim;
     for (const unsigned int k : points.occupied_cells(/*with_ghosts=*/true))
       {
         near.insert(near.end(),
@@ -83,7 +91,7 @@ namespace impm
             const Point<dim> x = particle.get_location();
             const double     l =
               0.5 *
-              std::pow(particle.get_properties()[Props::volume], exponent);
+              edge_of_volume<dim>(particle.get_properties()[Props::volume]);
             for (auto c = table.vertex_neighbors_begin(k);
                  c != table.vertex_neighbors_end(k);
                  ++c)

@@ -350,12 +350,13 @@ namespace impm
           TrilinosWrappers::PreconditionAMG::AdditionalData data;
           data.elliptic              = true;
           data.higher_order_elements = false;
-          data.smoother_sweeps       = 2;
+          data.smoother_sweeps       = 1;
           // The kept hierarchy is recomputed on the new matrix every step
           // (reinit below); with Chebyshev smoothing such a recomputed
           // hierarchy still failed CG most steps of the dam break, with
-          // symmetric Gauss-Seidel it needs 6 iterations where a new one
-          // needed 9 with Chebyshev.
+          // symmetric Gauss-Seidel it needs 7 iterations (one sweep; 6 with
+          // two, which cost a third more) where a new one needed 9 with
+          // Chebyshev.
           data.smoother_type = "symmetric Gauss-Seidel";
           data.aggregation_threshold = 0.02;
           amg->initialize(matrix, data);
