@@ -382,12 +382,14 @@ namespace impm
     // hierarchy still gets a budget of 2 x + 10 the iterations of the
     // first solve after the set-up; past it, it is built anew and the solve
     // repeated, and it is built anew for the next step once CG needs more
-    // than 1.5 x + 5.
+    // than 1.5 x + 5. Jacobi (the diagonal, which changes every step) is
+    // set up for every solve.
     bool reused =
-      same_superset && reuse_preconditioner && preconditioner && !rebuild_next;
+      use_amg && same_superset && reuse_preconditioner && preconditioner &&
+      !rebuild_next;
     if (!reused)
       set_up_preconditioner();
-    else if (use_amg)
+    else
       {
         Timer      setup_timer;
         PhaseTimer setup_phase(timer_output, "AMG set-up");
