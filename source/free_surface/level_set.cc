@@ -78,7 +78,24 @@ namespace impm
 
     // 1. Distance from the centres to the union of the particle domains,
     //    over the points of each cell and its vertex neighbours.
-    d.assign(table.n_cells(), infinity);
+    // d is finite in the last region and the ghost cells only: those are
+    // reset, not the whole vector (doc/performance.md, cost follows the
+    // fluid); a changed grid fills it anew.
+    const unsigned int n = table.n_cells();
+    if (d.size() != n || region_generation != table.generation)
+      {
+        d.assign(n, infinity);
+        layer.assign(n, 0);
+        region.clear();
+        region_generation = table.generation;
+      }
+    else
+      {
+        for (const unsigned int k : region)
+          d[k] = infinity;
+        for (const unsigned int k : table.ghost_cells)
+          d[k] = infinity;
+      }
     std::vector<unsigned int> near; // the cells with d: the first layer
     for (const unsigned int k : points.occupied_cells(/*with_ghosts=*/true))
       {
@@ -110,7 +127,6 @@ namespace impm
     // its own cells, so it numbers their layers right; the owners' numbers
     // then go to the ghosts before the next layer, and the region is the
     // same on any number of ranks.
-    std::vector<unsigned char> layer(table.n_cells(), 0);
     region.clear();
     const auto add = [&](const unsigned int k, const unsigned char l) {
       if (layer[k] == 0)
@@ -144,6 +160,10 @@ namespace impm
           }
       }
     std::sort(region.begin(), region.end());
+    for (const unsigned int k : region)
+      layer[k] = 0;
+    for (const unsigned int k : table.ghost_cells)
+      layer[k] = 0;
     owned_region.clear();
     for (const unsigned int k : region)
       if (table.owned[k])
@@ -157,6 +177,23 @@ namespace impm
   {
     const unsigned int n        = table.n_cells();
     constexpr double   infinity = std::numeric_limits<double>::infinity();
+    // u, phi and the type differ from their values outside in the last
+    // region and the ghost cells only: those are reset; a changed grid
+    // fills them anew below.
+    const bool fresh = phi.size() != n || u.size() != n ||
+                       type.size() != n || fill_generation != table.generation;
+    if (!fresh)
+      {
+        const auto reset = [&](const unsigned int k) {
+          u[k]    = infinity;
+          phi[k]  = 4 * r_min;
+          type[k] = CellType::air;
+        };
+        for (const unsigned int k : region)
+          reset(k);
+        for (const unsigned int k : table.ghost_cells)
+          reset(k);
+      }
     update_region(table, points); // and d in its first layer
     // The loops below visit the region's cells only; the vectors are
     // filled, not visited, outside it.
@@ -212,7 +249,13 @@ namespace impm
 
     // 2. Depth u = -psi into the covering set {d < r}: fixed outside it,
     //    swept inwards (forward and backward orders alternate).
-    u.assign(n, infinity);
+    if (fresh)
+      {
+        u.assign(n, infinity);
+        phi.assign(n, 4 * r);
+        type.assign(n, CellType::air);
+        fill_generation = table.generation;
+      }
     for (const unsigned int k : region)
       if (d[k] >= r)
         u[k] = std::isfinite(d[k]) ? r - d[k] : -infinity;
@@ -233,8 +276,6 @@ namespace impm
     // 3. phi = psi + r; cells the band did not reach lie deep inside. The
     //    ghost cells too (d and u are their owners'), so that every rank
     //    sees its ghosts as their owners do.
-    phi.assign(n, 4 * r);
-    type.assign(n, CellType::air);
     const auto set_phi = [&](const unsigned int k) {
       if (d[k] >= r)
         phi[k] = std::isfinite(d[k]) ? d[k] : 4 * r;

@@ -87,8 +87,13 @@ namespace impm
     static constexpr unsigned int n_sweeps = 4;
 
   private:
-    /// The distance d and the depth u of compute() (scratch).
-    std::vector<double> d, u;
+    /// The distance d and the depth u of compute(), the layer numbers of
+    /// update_region() (scratch, reset on the last region only), and the
+    /// grid generation each was last filled for.
+    std::vector<double>        d, u;
+    std::vector<unsigned char> layer;
+    unsigned int               region_generation = ~0u;
+    unsigned int               fill_generation   = ~0u;
     /// Half the finest cell edge over all ranks, for the table generation
     /// r_generation.
     double       r_min        = 0;

@@ -209,8 +209,8 @@ namespace impm
     if (advected_surface) // fluid cells may have nodes without material
       extrapolate_velocity(false);
     divergence_at_centres(mpm.velocity_new, divergence);
-    laplacian.assign(divergence.size(), 0.);
-    for (const unsigned int c : level_set.region)
+    laplacian.resize(divergence.size()); // read at the owned fluid cells
+    for (const unsigned int c : level_set.owned_region)
       laplacian[c] = fluid.density / dt * divergence[c];
     phase.reset(); // the solve has its own phases
     pressure_problem.timer_output = mpm.timer;

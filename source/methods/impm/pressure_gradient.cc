@@ -26,9 +26,13 @@ namespace impm
   {
     constexpr unsigned int n_vertices = 1u << dim;
     const double           half_power = 1. / (1u << (dim - 1));
-    div.assign(table.n_cells(), 0.);
+    // Set on the owned region only (0 in its air cells), the one place it
+    // is read: a fill of the whole vector made the step's cost grow with
+    // the box (doc/performance.md).
+    div.resize(table.n_cells());
     for (const unsigned int c : level_set.owned_region)
       {
+        div[c] = 0;
         if (level_set.type[c] != CellType::fluid)
           continue;
         double sum = 0; // eq. 29 at the centre: dN/dx_d = +-(1/2)^(dim-1)/h_d

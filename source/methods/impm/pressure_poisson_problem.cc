@@ -136,21 +136,44 @@ namespace impm
     std::optional<PhaseTimer> phase;
     phase.emplace(timer_output, "assembly");
 
-    // The fluid cells, owned and ghost ones.
-    fluid.assign(n, 0);
+    // The fluid cells, owned and ghost ones (all in the level set's
+    // region). The flags and the pressure are non-zero at the last solve's
+    // fluid cells only, and only those are reset (doc/performance.md, cost
+    // follows the fluid); a changed grid, or a pressure set from outside
+    // (a refinement's transfer), fills them anew.
+    const bool fresh = fluid.size() != n || pressure.size() != n ||
+                       fill_generation != table.generation;
+    if (fresh)
+      {
+        fluid.assign(n, 0);
+        fluid_cells.clear();
+        pressure.resize(n);
+        fill_generation = table.generation;
+      }
+    std::vector<unsigned int> previous_fluid_cells;
+    previous_fluid_cells.swap(fluid_cells);
+    for (const unsigned int c : previous_fluid_cells)
+      fluid[c] = 0;
     int n_fluid = 0;
     for (const unsigned int c : level_set.region)
       if (level_set.type[c] == CellType::fluid)
-        fluid[c] = 1;
-    for (const unsigned int c : level_set.owned_region)
-      n_fluid += fluid[c];
+        {
+          fluid[c] = 1;
+          fluid_cells.push_back(c);
+          n_fluid += table.owned[c];
+        }
     const int n_global_fluid = Utilities::MPI::sum(n_fluid, comm);
-
-    pressure.resize(n);
-    std::vector<double> old_pressure = pressure;
-    std::fill(pressure.begin(), pressure.end(), 0.);
+    // After the warm start has read it: air holds p = 0.
+    const auto clear_pressure = [&]() {
+      if (fresh)
+        std::fill(pressure.begin(), pressure.end(), 0.);
+      else
+        for (const unsigned int c : previous_fluid_cells)
+          pressure[c] = 0;
+    };
     if (n_global_fluid == 0)
       {
+        clear_pressure();
         last_iterations = 0;
         return 0;
       }
@@ -332,7 +355,7 @@ namespace impm
         merge_duplicates(columns, values);
         matrix.set(row, columns.size(), columns.data(), values.data());
         rhs(row)      = b;
-        solution(row) = old_pressure.size() == n ? old_pressure[c] : 0.;
+        solution(row) = pressure[c]; // the last solve's, the warm start
       }
     matrix.compress(VectorOperation::insert);
     rhs.compress(VectorOperation::insert);
@@ -459,6 +482,7 @@ namespace impm
     cg_time += cg_timer.wall_time();
     phase.reset();
 
+    clear_pressure();
     for (const unsigned int c : level_set.owned_region)
       if (fluid[c])
         pressure[c] = solution(global_index[c]);
@@ -509,6 +533,7 @@ namespace impm
   {
     preconditioner.reset();
     global_index.clear();
+    fill_generation = ~0u;
     rebuild_next           = false;
     iterations_after_setup = 0;
   }

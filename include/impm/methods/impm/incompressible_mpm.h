@@ -106,7 +106,8 @@ namespace impm
     nodal_pressure_gradient(Vector &gradient);
 
     /// The divergence of the nodal field @p v at the centres of the fluid
-    /// cells (eq. 29), 0 elsewhere.
+    /// cells (eq. 29), 0 at the other cells of the owned region; entries
+    /// outside it are not set.
     void
     divergence_at_centres(const Vector &v, std::vector<double> &divergence);
 

@@ -182,8 +182,11 @@ namespace impm
     unsigned int iterations_after_setup = 0;
     bool         rebuild_next           = false;
 
-    /// 1 for the fluid cells of the present solve (owned and ghost).
+    /// 1 for the fluid cells of the present solve (owned and ghost), the
+    /// list of those cells, and the grid generation both were filled for.
     std::vector<unsigned char>               fluid;
+    std::vector<unsigned int>                fluid_cells;
+    unsigned int                             fill_generation = ~0u;
     /// The matrix row of each cell of the superset, -1 elsewhere.
     std::vector<int>                         global_index;
     unsigned int                             previous_generation = 0;
