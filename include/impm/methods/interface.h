@@ -52,6 +52,16 @@ namespace impm
       const AdaptiveRefinement<dim>  &adaptive;
       const Tensor<1, dim>           &gravity;
       TimerOutput                    &timer;
+
+      /// The cell table after a change of the grid, and with uGIMP the
+      /// node lattice built on it.
+      void
+      update_cell_table() const
+      {
+        cells.update(grid.get_triangulation());
+        if (points.gimp)
+          gimp.update(cells, grid);
+      }
     };
 
     /**

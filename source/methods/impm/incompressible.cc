@@ -49,9 +49,7 @@ namespace impm
     Incompressible<dim>::update_cell_fields()
     {
       auto &cells = this->scene.cells;
-      cells.update(this->scene.grid.get_triangulation());
-      if (this->scene.points.gimp)
-        this->scene.gimp.update(cells, this->scene.grid);
+      this->scene.update_cell_table();
       // The advected surface must not be rebuilt from the points.
       impm.update_free_surface();
       if (impm.pressure_problem.pressure.size() != cells.n_cells())
@@ -108,12 +106,8 @@ namespace impm
     Incompressible<dim>::step(const std::function<double()> &choose_time_step,
                               const double                   time)
     {
-      if (this->scene.points.gimp) // the node lattice, rebuilt if the grid
-                                   // changed
-        {
-          this->scene.cells.update(this->scene.grid.get_triangulation());
-          this->scene.gimp.update(this->scene.cells, this->scene.grid);
-        }
+      if (this->scene.points.gimp) // the node lattice, if the grid changed
+        this->scene.update_cell_table();
       return impm.step(choose_time_step, time);
     }
 

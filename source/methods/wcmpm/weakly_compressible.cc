@@ -35,9 +35,7 @@ namespace impm
     {
       auto &cells  = this->scene.cells;
       auto &points = this->scene.points;
-      cells.update(this->scene.grid.get_triangulation());
-      if (points.gimp)
-        this->scene.gimp.update(cells, this->scene.grid);
+      this->scene.update_cell_table();
       update_free_surface();
       using Props = ParticleProperties<dim>;
       cell_pressure.assign(cells.n_cells(), 0.);
@@ -87,12 +85,8 @@ namespace impm
       const std::function<double()> &choose_time_step,
       const double                   time)
     {
-      if (this->scene.points.gimp) // the node lattice, rebuilt if the grid
-                                   // changed
-        {
-          this->scene.cells.update(this->scene.grid.get_triangulation());
-          this->scene.gimp.update(this->scene.cells, this->scene.grid);
-        }
+      if (this->scene.points.gimp) // the node lattice, if the grid changed
+        this->scene.update_cell_table();
       return this->mpm.step(this->scene.time_stepping.scheme,
                             choose_time_step,
                             time);
