@@ -404,6 +404,10 @@ namespace impm
     // with nodal mass at a vertex (the cells with points and the ring
     // around them): the empty rest of the box costs no output
     // (doc/output.md).
+    // The mass at the vertices on other ranks' nodes, too (the engine's
+    // vector is not ghosted here; a collective copy, as DataOut makes one).
+    typename ExplicitMPM<dim>::Vector mass(mpm.mass);
+    mass.update_ghost_values();
     std::vector<bool>                    shown(tria.n_active_cells(), false);
     std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
     for (const auto &cell : grid.dof_handler.active_cell_iterators())
@@ -411,7 +415,7 @@ namespace impm
         {
           cell->get_dof_indices(dofs);
           for (const auto dof : dofs)
-            if (mpm.mass(dof) > 0)
+            if (mass(dof) > 0)
               {
                 shown[cell->active_cell_index()] = true;
                 break;
