@@ -270,7 +270,7 @@ namespace impm
                           &*data.begin() + f * sizeof(double),
                           sizeof(double));
           });
-        cells.update(*tria);
+        cells.update(grid);
         for (auto &field : fields)
           cells.exchange_to_ghosts(field);
       }

@@ -102,7 +102,7 @@ namespace impm
       progress_stream << "impm: " << dim << "D " << method->description()
                       << ", " << points.handler.n_global_particles()
                       << " material points, "
-                      << grid.get_triangulation().n_global_active_cells()
+                      << grid.n_box_cells
                       << " cells, "
                       << Utilities::MPI::n_mpi_processes(communicator)
                       << " MPI rank(s), to t = " << parameters.end_time
@@ -143,7 +143,7 @@ namespace impm
                               wall_clock() - loop_start,
                               method->solver_iterations(),
                               points.handler.n_global_particles(),
-                              grid.get_triangulation().n_global_active_cells());
+                              grid.n_box_cells);
       }
     stepping_wall_time = wall_clock() - loop_start;
     if (live)

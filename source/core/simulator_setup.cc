@@ -109,7 +109,7 @@ namespace impm
         bool flagged = false;
         if (adaptive.enabled)
           {
-            cells.update(grid.get_triangulation());
+            cells.update(grid);
             if (adaptive.criterion ==
                 AdaptiveRefinement<dim>::Criterion::free_surface)
               method->update_free_surface(); // where the points are now
@@ -126,7 +126,7 @@ namespace impm
               cell->clear_refine_flag();
               cell->clear_coarsen_flag();
             }
-        adaptive.execute(grid, points);
+        adaptive.execute(grid, cells, points);
         method->after_grid_change();
         if (initial && flagged)
           points.seed(grid, material->reference_density());
@@ -156,7 +156,7 @@ namespace impm
       static_cast<double>(time.step),
       time.dt,
       static_cast<double>(points.handler.n_global_particles()),
-      static_cast<double>(grid.get_triangulation().n_global_active_cells()),
+      static_cast<double>(grid.n_box_cells),
       wall_clock() - start_wall_time,
       static_cast<double>(points.n_removed())};
     for (const double v : postprocessors.values(state()))

@@ -36,7 +36,7 @@ namespace impm
                           << adaptive.n_adaptations << " times ("
                           << adaptive.n_split << " points split, "
                           << adaptive.n_merged << " merged away; "
-                          << grid.get_triangulation().n_global_active_cells()
+                          << grid.n_box_cells
                           << " cells at the end)";
         if (points.n_removed() > 0)
           progress_stream << ", " << points.n_removed()

@@ -195,7 +195,8 @@ namespace impm
     // Cells with x fastest (then y), as the parent coordinates are listed.
     std::vector<typename Triangulation<dim>::active_cell_iterator> cells;
     for (const auto &cell : grid.get_triangulation().active_cell_iterators())
-      cells.push_back(cell);
+      if (!grid.is_solid(cell))
+        cells.push_back(cell);
     std::sort(cells.begin(), cells.end(), [](const auto &a, const auto &b) {
       const Point<dim> pa = a->center(), pb = b->center();
       for (int d = dim - 1; d >= 0; --d)

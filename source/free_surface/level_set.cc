@@ -236,15 +236,24 @@ namespace impm
     std::vector<unsigned char> known(owned_region.size());
     for (unsigned int i = 0; i < owned_region.size(); ++i)
       known[i] = std::isfinite(d[owned_region[i]]);
-    for (unsigned int sweep = 0; sweep < 2; ++sweep)
+    // To the fixed point, as the depth below (any order of the cells, so
+    // any partition, gives the same d).
+    for (bool changed = true; changed;)
       {
+        changed = false;
         for (unsigned int i = 0; i < owned_region.size(); ++i)
           if (!known[i])
             {
               const unsigned int k = owned_region[i];
-              d[k]                 = std::min(d[k], upwind(k, d));
+              const double       v = upwind(k, d);
+              if (v < d[k])
+                {
+                  d[k]    = v;
+                  changed = true;
+                }
             }
         table.exchange_to_ghosts(d);
+        changed = Utilities::MPI::logical_or(changed, table.communicator);
       }
 
     // 2. Depth u = -psi into the covering set {d < r}: fixed outside it,
@@ -259,18 +268,30 @@ namespace impm
     for (const unsigned int k : region)
       if (d[k] >= r)
         u[k] = std::isfinite(d[k]) ? r - d[k] : -infinity;
-    for (unsigned int sweep = 0; sweep < n_sweeps; ++sweep)
+    // Sweeps to the fixed point: the depth is then the same for any
+    // order of the cells, so on any partition of them (a fixed count of
+    // sweeps left the deep cells' depth to the partition's shape).
+    for (unsigned int sweep = 0;; ++sweep)
       {
         const unsigned int n_owned = owned_region.size();
+        bool               changed = false;
         for (unsigned int i = 0; i < n_owned; ++i)
           {
             const unsigned int k =
               owned_region[sweep % 2 == 0 ? i : n_owned - 1 - i];
             if (!(d[k] < r))
               continue;
-            u[k] = std::min(u[k], upwind(k, u));
+            const double v = upwind(k, u);
+            if (v < u[k])
+              {
+                u[k]    = v;
+                changed = true;
+              }
           }
         table.exchange_to_ghosts(u);
+        ++n_depth_sweeps;
+        if (!Utilities::MPI::logical_or(changed, table.communicator))
+          break;
       }
 
     // 3. phi = psi + r; cells the band did not reach lie deep inside. The

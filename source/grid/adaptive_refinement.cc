@@ -198,10 +198,10 @@ namespace impm
     bool needed = false;
     for (const unsigned int c : table.owned_cells)
       {
-        const auto        &cell  = table.cells[c];
-        const unsigned int level = cell->level();
+        const auto &cell  = table.cells[c];
+        const int   level = grid.refinement_level(cell);
         const double       h     = table.extents[c][0];
-        const unsigned int minimum_level =
+        const int minimum_level =
           grid.static_refinement_levels > 0 &&
               grid.static_refinement_region.value(table.centres[c]) > 0.5
             ? grid.static_refinement_levels
@@ -209,7 +209,8 @@ namespace impm
         cell->clear_refine_flag();
         cell->clear_coarsen_flag();
         if (level < minimum_level ||
-            (level < maximum_level && distance[c] < band_width * h))
+            (level < static_cast<int>(maximum_level) &&
+             distance[c] < band_width * h))
           {
             cell->set_refine_flag();
             needed = needed || level < minimum_level ||
@@ -219,17 +220,22 @@ namespace impm
                  distance[c] > (band_width + 1) * 2 * h)
           cell->set_coarsen_flag();
       }
+    // The solid cells follow the box cells they touch; one coarser than
+    // those now needs the adaptation.
+    needed = grid.flag_solid_cells(table) || needed;
     return Utilities::MPI::logical_or(needed, table.communicator);
   }
 
   template <int dim>
   void
   AdaptiveRefinement<dim>::execute(BackgroundGrid<dim> &grid,
+                                   CellTable<dim>      &table,
                                    MaterialPoints<dim> &points)
   {
     if constexpr (dim == 1)
       {
         (void)grid;
+        (void)table;
         (void)points;
         Assert(false, ExcNotImplemented());
       }
@@ -239,59 +245,66 @@ namespace impm
           grid.get_triangulation());
         using cell_iterator = typename Triangulation<dim>::cell_iterator;
         using CellStatus    = typename Triangulation<dim>::CellStatus;
-        const unsigned int n_fields = transferred_fields.size();
+        // One pass of p4est with the points and the cell fields moved
+        // along; again while a solid cell is coarser than the box cells it
+        // touches (the flags of other ranks' cells arrive only now).
+        const auto execute_flags = [&]() {
+          const unsigned int n_fields = transferred_fields.size();
 
-        unsigned int handle = numbers::invalid_unsigned_int;
-        if (n_fields > 0)
-          handle = tria.register_data_attach(
-            [&](const cell_iterator &cell, const CellStatus status) {
-              std::vector<double> values(n_fields, 0.);
-              for (unsigned int f = 0; f < n_fields; ++f)
-                {
-                  const std::vector<double> &field = *transferred_fields[f];
-                  if (status == Triangulation<dim>::CELL_COARSEN)
-                    {
-                      for (const auto &child : cell->child_iterators())
-                        values[f] += field[child->active_cell_index()];
-                      values[f] /= cell->n_children();
-                    }
-                  else
-                    values[f] = field[cell->active_cell_index()];
-                }
-              std::vector<char> buffer(n_fields * sizeof(double));
-              std::memcpy(buffer.data(), values.data(), buffer.size());
-              return buffer;
-            },
-            /*returns_variable_size_data=*/false);
-
-        points.handler.prepare_for_coarsening_and_refinement();
-        tria.execute_coarsening_and_refinement(); // also repartitions
-        points.handler.unpack_after_coarsening_and_refinement();
-
-        if (n_fields > 0)
-          {
-            for (auto *field : transferred_fields)
-              field->assign(tria.n_active_cells(), 0.);
-            tria.notify_ready_to_unpack(
-              handle,
-              [&](const cell_iterator &cell,
-                  const CellStatus     status,
-                  const boost::iterator_range<std::vector<char>::const_iterator>
-                    &data) {
-                std::vector<double> values(n_fields);
-                std::memcpy(values.data(),
-                            &*data.begin(),
-                            n_fields * sizeof(double));
+          unsigned int handle = numbers::invalid_unsigned_int;
+          if (n_fields > 0)
+            handle = tria.register_data_attach(
+              [&](const cell_iterator &cell, const CellStatus status) {
+                std::vector<double> values(n_fields, 0.);
                 for (unsigned int f = 0; f < n_fields; ++f)
-                  if (status == Triangulation<dim>::CELL_REFINE)
-                    for (const auto &child : cell->child_iterators())
-                      (*transferred_fields[f])[child->active_cell_index()] =
+                  {
+                    const std::vector<double> &field = *transferred_fields[f];
+                    if (status == Triangulation<dim>::CELL_COARSEN)
+                      {
+                        for (const auto &child : cell->child_iterators())
+                          values[f] += field[child->active_cell_index()];
+                        values[f] /= cell->n_children();
+                      }
+                    else
+                      values[f] = field[cell->active_cell_index()];
+                  }
+                std::vector<char> buffer(n_fields * sizeof(double));
+                std::memcpy(buffer.data(), values.data(), buffer.size());
+                return buffer;
+              },
+              /*returns_variable_size_data=*/false);
+
+          points.handler.prepare_for_coarsening_and_refinement();
+          tria.execute_coarsening_and_refinement(); // also repartitions
+          points.handler.unpack_after_coarsening_and_refinement();
+
+          if (n_fields > 0)
+            {
+              for (auto *field : transferred_fields)
+                field->assign(tria.n_active_cells(), 0.);
+              tria.notify_ready_to_unpack(
+                handle,
+                [&](const cell_iterator &cell,
+                    const CellStatus     status,
+                    const boost::iterator_range<std::vector<char>::const_iterator>
+                      &data) {
+                  std::vector<double> values(n_fields);
+                  std::memcpy(values.data(),
+                              &*data.begin(),
+                              n_fields * sizeof(double));
+                  for (unsigned int f = 0; f < n_fields; ++f)
+                    if (status == Triangulation<dim>::CELL_REFINE)
+                      for (const auto &child : cell->child_iterators())
+                        (*transferred_fields[f])[child->active_cell_index()] =
+                          values[f];
+                    else
+                      (*transferred_fields[f])[cell->active_cell_index()] =
                         values[f];
-                  else
-                    (*transferred_fields[f])[cell->active_cell_index()] =
-                      values[f];
-              });
-          }
+                });
+            }
+        };
+        execute_flags();
+        grid.refine_solid_cells(table, execute_flags);
         grid.setup_dofs();
         ++n_adaptations;
       }

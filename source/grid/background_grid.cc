@@ -1,20 +1,86 @@
-#include <deal.II/base/function.h>
 #include <deal.II/base/utilities.h>
 
 #include <deal.II/distributed/tria.h>
 #include <deal.II/dofs/dof_tools.h>
 #include <deal.II/fe/fe_q.h>
 #include <deal.II/grid/grid_generator.h>
-#include <deal.II/numerics/vector_tools.h>
+#include <deal.II/grid/grid_tools.h>
+#include <deal.II/grid/manifold.h>
 
 #include <impm/grid/background_grid.h>
+#include <impm/grid/cell_table.h>
 #include <impm/core/exceptions.h>
 #include <impm/core/parameter_tools.h>
 
 #include <cmath>
+#include <limits>
 
 namespace impm
 {
+  namespace
+  {
+    /**
+     * The flat manifold of the box's lattice: a new vertex that lands on a
+     * point of the lattice lower + i x step (step = box edge / cells, the
+     * Cell size) gets exactly that coordinate, as deal.II's
+     * subdivided_hyper_rectangle computes it. The trees' bisection would
+     * otherwise put the box's faces and cells an ulp off the box (and a
+     * point an ulp inside the box into a solid cell); finer vertices are
+     * midpoints, as on any flat manifold.
+     */
+    template <int dim>
+    class BoxLattice : public FlatManifold<dim>
+    {
+    public:
+      BoxLattice(const Point<dim> &lower, const Tensor<1, dim> &step)
+        : lower(lower)
+        , step(step)
+      {}
+
+      std::unique_ptr<Manifold<dim, dim>>
+      clone() const override
+      {
+        return std::make_unique<BoxLattice<dim>>(lower, step);
+      }
+
+      Point<dim>
+      snap(Point<dim> x) const
+      {
+        for (unsigned int d = 0; d < dim; ++d)
+          {
+            const double t = (x[d] - lower[d]) / step[d];
+            const double i = std::round(t);
+            if (std::abs(t - i) < 1e-9)
+              x[d] = lower[d] + i * step[d];
+          }
+        return x;
+      }
+
+      Point<dim>
+      project_to_manifold(const ArrayView<const Point<dim>> &,
+                          const Point<dim> &candidate) const override
+      {
+        return snap(candidate);
+      }
+
+      void
+      get_new_points(const ArrayView<const Point<dim>> &surrounding_points,
+                     const Table<2, double>            &weights,
+                     ArrayView<Point<dim>> new_points) const override
+      {
+        FlatManifold<dim>::get_new_points(surrounding_points,
+                                          weights,
+                                          new_points);
+        for (auto &x : new_points)
+          x = snap(x);
+      }
+
+    private:
+      const Point<dim>     lower;
+      const Tensor<1, dim> step;
+    };
+  } // namespace
+
   BoundaryType
   parse_boundary_type(const std::string &name)
   {
@@ -166,6 +232,7 @@ namespace impm
                            " into a whole number of cells.");
         n_cells_per_direction[d] = static_cast<unsigned int>(n);
       }
+    choose_forest();
     prm.enter_subsection("Boundary");
     for (unsigned int face = 0; face < 2 * dim; ++face)
       boundary_types[face] = parse_boundary_type(prm.get(face_name(face)));
@@ -199,21 +266,53 @@ namespace impm
           communicator,
           Triangulation<dim>::limit_level_difference_at_vertices);
 
-    std::vector<unsigned int> repetitions(n_cells_per_direction.begin(),
-                                          n_cells_per_direction.end());
-    GridGenerator::subdivided_hyper_rectangle(*triangulation,
-                                              repetitions,
-                                              lower_corner,
-                                              upper_corner,
-                                              /*colorize=*/true);
+    // The trees on the box's lattice (BoxLattice), which refines them.
+    Tensor<1, dim> step;
+    for (unsigned int d = 0; d < dim; ++d)
+      step[d] = (upper_corner[d] - lower_corner[d]) / n_cells_per_direction[d];
+    const BoxLattice<dim>     lattice(lower_corner, step);
+    std::vector<unsigned int> repetitions(n_trees_per_direction.begin(),
+                                          n_trees_per_direction.end());
+    {
+      Triangulation<dim> trees;
+      GridGenerator::subdivided_hyper_rectangle(trees,
+                                                repetitions,
+                                                lower_corner,
+                                                forest_upper_corner,
+                                                /*colorize=*/true);
+      GridTools::transform([&](const Point<dim> &x) { return lattice.snap(x); },
+                           trees);
+      trees.set_all_manifold_ids(0);
+      triangulation->copy_triangulation(trees);
+    }
+    triangulation->set_manifold(0, lattice);
+    if (!refine) // a resumed run loads its refinement
+      {
+        dof_handler.reinit(*triangulation);
+        return;
+      }
 
-    for (unsigned int level = 0; refine && level < static_refinement_levels;
-         ++level)
+    // Down to the Cell size: every cell that touches the closed box, one
+    // level per pass (the solid cells along the box's faces come along,
+    // the rest of the solid stays coarse); then the static refinement.
+    const auto touches_box = [&](const auto &cell) {
+      for (unsigned int d = 0; d < dim; ++d)
+        if (cell->vertex(0)[d] > upper_corner[d] + 1e-10 * cell_size)
+          return false;
+      return true;
+    };
+    for (unsigned int pass = 0; pass < base_level + static_refinement_levels;
+         ++pass)
       {
         bool any = false;
         for (const auto &cell : triangulation->active_cell_iterators())
           if (cell->is_locally_owned() &&
-              static_refinement_region.value(cell->center()) > 0.5)
+              (refinement_level(cell) < 0 ?
+                 touches_box(cell) :
+                 refinement_level(cell) <
+                     static_cast<int>(static_refinement_levels) &&
+                   !is_solid(cell) &&
+                   static_refinement_region.value(cell->center()) > 0.5))
             {
               cell->set_refine_flag();
               any = true;
@@ -222,7 +321,133 @@ namespace impm
           break;
         triangulation->execute_coarsening_and_refinement();
       }
+    if (static_refinement_levels > 0)
+      {
+        CellTable<dim> table;
+        refine_solid_cells(table, [&]() {
+          triangulation->execute_coarsening_and_refinement();
+        });
+      }
     dof_handler.reinit(*triangulation);
+  }
+
+  template <int dim>
+  void
+  BackgroundGrid<dim>::choose_forest()
+  {
+    // The fewest trees (edge Cell size x 2^L) whose forest covers at most
+    // twice the box's volume; among equally few, the least padding. 1D
+    // runs on a serial grid, where trees cost nothing: one per cell.
+    double box_volume = 1;
+    for (unsigned int d = 0; d < dim; ++d)
+      box_volume *= n_cells_per_direction[d];
+    double best_trees = std::numeric_limits<double>::infinity();
+    base_level        = 0;
+    for (unsigned int level = 0; dim > 1 && level < 30; ++level)
+      {
+        const unsigned int edge   = 1u << level;
+        double             trees  = 1;
+        double             volume = 1;
+        bool               wider  = false;
+        for (unsigned int d = 0; d < dim; ++d)
+          {
+            const unsigned int m = (n_cells_per_direction[d] + edge - 1) / edge;
+            trees *= m;
+            volume *= static_cast<double>(m) * edge;
+            wider = wider || n_cells_per_direction[d] > edge;
+          }
+        if (volume <= 2 * box_volume && trees < best_trees)
+          {
+            best_trees = trees;
+            base_level = level;
+          }
+        if (!wider) // one tree per direction: coarser trees only pad more
+          break;
+      }
+    const unsigned int edge = 1u << base_level;
+    for (unsigned int d = 0; d < dim; ++d)
+      {
+        n_trees_per_direction[d] =
+          (n_cells_per_direction[d] + edge - 1) / edge;
+        // The exact upper corner where no padding is needed, so that the
+        // box's own faces are the forest's.
+        forest_upper_corner[d] =
+          n_trees_per_direction[d] * edge == n_cells_per_direction[d] ?
+            upper_corner[d] :
+            lower_corner[d] +
+              n_trees_per_direction[d] * edge * cell_size;
+      }
+  }
+
+  template <int dim>
+  bool
+  BackgroundGrid<dim>::flag_solid_cells(const CellTable<dim> &table) const
+  {
+    bool coarser = false;
+    for (const unsigned int s : table.owned_solid_cells)
+      {
+        const auto &cell   = table.cells[s];
+        int         now    = -1; // the finest box cell it touches, now
+        int         target = -1; // and after the flags
+        for (auto k = table.solid_contacts_begin(s);
+             k != table.solid_contacts_end(s);
+             ++k)
+          {
+            const auto &box_cell = table.cells[*k];
+            const int   level    = box_cell->level();
+            now                  = std::max(now, level);
+            target               = std::max(
+              target,
+              level + (box_cell->is_locally_owned() &&
+                               box_cell->refine_flag_set() ?
+                                 1 :
+                                 0));
+          }
+        cell->clear_refine_flag();
+        cell->clear_coarsen_flag();
+        if (cell->level() < target)
+          cell->set_refine_flag();
+        else if (cell->level() > target && cell->level() > 0)
+          cell->set_coarsen_flag();
+        coarser = coarser || cell->level() < now;
+      }
+    return coarser;
+  }
+
+  template <int dim>
+  void
+  BackgroundGrid<dim>::refine_solid_cells(CellTable<dim>              &table,
+                                          const std::function<void()> &execute)
+  {
+    // Each pass refines by one level; the levels bound the passes.
+    for (unsigned int pass = 0; pass < 32; ++pass)
+      {
+        table.update(*this);
+        for (const auto &cell : triangulation->active_cell_iterators())
+          if (cell->is_locally_owned())
+            {
+              cell->clear_refine_flag();
+              cell->clear_coarsen_flag();
+            }
+        bool any = false;
+        for (const unsigned int s : table.owned_solid_cells)
+          {
+            const auto &cell = table.cells[s];
+            for (auto k = table.solid_contacts_begin(s);
+                 k != table.solid_contacts_end(s);
+                 ++k)
+              if (table.cells[*k]->level() > cell->level())
+                {
+                  cell->set_refine_flag();
+                  any = true;
+                  break;
+                }
+          }
+        if (!Utilities::MPI::logical_or(any, communicator))
+          return;
+        execute();
+      }
+    Assert(false, ExcInternalError());
   }
 
   template <int dim>
@@ -242,29 +467,40 @@ namespace impm
     velocity_constraints.clear();
     velocity_constraints.reinit(locally_relevant_dofs);
     DoFTools::make_hanging_node_constraints(dof_handler, velocity_constraints);
-    const Functions::ZeroFunction<dim> zero(dim);
-    for (unsigned int face = 0; face < 2 * dim; ++face)
+    // The walls' conditions on the box cells' faces on the box's surface
+    // (at the forest's boundary or towards a solid cell), as
+    // VectorTools::interpolate_boundary_values sets them: dofs already
+    // constrained (hanging) keep their constraint.
+    std::vector<types::global_dof_index> face_dofs(fe.n_dofs_per_face());
+    for (const auto &cell : dof_handler.active_cell_iterators())
       {
-        ComponentMask mask(dim, false);
-        switch (boundary_types[face])
+        if (cell->is_artificial() || is_solid(cell))
+          continue;
+        for (const unsigned int face : cell->face_indices())
           {
-            case BoundaryType::no_slip:
-            case BoundaryType::fixed:
-              mask = ComponentMask(dim, true);
-              break;
-            case BoundaryType::free_slip:
-              mask.set(face / 2, true);
-              break;
-            case BoundaryType::free:
-            case BoundaryType::open:
+            if (!cell->at_boundary(face) && !is_solid(cell->neighbor(face)))
               continue;
+            std::array<bool, dim> fixed{};
+            switch (boundary_types[face])
+              {
+                case BoundaryType::no_slip:
+                case BoundaryType::fixed:
+                  fixed.fill(true);
+                  break;
+                case BoundaryType::free_slip:
+                  fixed[face / 2] = true;
+                  break;
+                case BoundaryType::free:
+                case BoundaryType::open:
+                  continue;
+              }
+            cell->face(face)->get_dof_indices(face_dofs);
+            for (unsigned int i = 0; i < face_dofs.size(); ++i)
+              if (fixed[fe.face_system_to_component_index(i).first] &&
+                  velocity_constraints.can_store_line(face_dofs[i]) &&
+                  !velocity_constraints.is_constrained(face_dofs[i]))
+                velocity_constraints.add_line(face_dofs[i]);
           }
-        VectorTools::interpolate_boundary_values(mapping,
-                                                 dof_handler,
-                                                 face,
-                                                 zero,
-                                                 velocity_constraints,
-                                                 mask);
       }
     velocity_constraints.close();
 
@@ -274,6 +510,12 @@ namespace impm
     local_hanging_node_constraints.reinit(hanging_node_constraints,
                                           partitioner);
     local_velocity_constraints.reinit(velocity_constraints, partitioner);
+
+    types::global_cell_index box_cells = 0;
+    for (const auto &cell : triangulation->active_cell_iterators())
+      if (cell->is_locally_owned() && !is_solid(cell))
+        ++box_cells;
+    n_box_cells = Utilities::MPI::sum(box_cells, communicator);
   }
 
   template <int dim>
@@ -330,6 +572,10 @@ namespace impm
     state.set("lower_corner", lower);
     state.set("upper_corner", upper);
     state.set("cells_per_axis", cells);
+    // The forest the saved refinement lives on.
+    state.set("forest_trees_per_axis",
+              std::vector<double>(n_trees_per_direction.begin(),
+                                  n_trees_per_direction.end()));
   }
 
   template <int dim>
@@ -341,7 +587,8 @@ namespace impm
     for (const auto &[name, values] : present.numbers)
       if (!state.has(name) || state.get_vector(name) != values)
         throw InputError("the checkpoint " + state.source() +
-                         " was written on another grid: Checkpoint/Resume = "
+                         " was written on another grid (or an older forest of trees): "
+                         "Checkpoint/Resume = "
                          "true needs the Grid/Lower corner, Upper corner and "
                          "Cell size of the checkpoint.");
   }

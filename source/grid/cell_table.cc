@@ -17,8 +17,28 @@ namespace impm
 
   template <int dim>
   void
+  CellTable<dim>::update(const BackgroundGrid<dim> &grid)
+  {
+    build(grid.get_triangulation(), &grid);
+  }
+
+  template <int dim>
+  void
   CellTable<dim>::update(const Triangulation<dim> &tria)
   {
+    build(tria, nullptr);
+  }
+
+  template <int dim>
+  void
+  CellTable<dim>::build(const Triangulation<dim>  &tria,
+                        const BackgroundGrid<dim> *grid)
+  {
+    if (grid != solid_grid)
+      {
+        solid_grid = grid;
+        changed    = true;
+      }
     if (&tria != triangulation)
       {
         connection.disconnect();
@@ -45,8 +65,10 @@ namespace impm
     extents.assign(n, {});
     owned.assign(n, 0);
     relevant.assign(n, 0);
+    solid.assign(n, 0);
     owned_cells.clear();
     ghost_cells.clear();
+    owned_solid_cells.clear();
     face_start.assign(n + 1, 0);
     faces.clear();
     group_cells.clear();
@@ -56,6 +78,13 @@ namespace impm
         cells[c]             = cell;
         if (cell->is_artificial())
           continue;
+        if (grid != nullptr && grid->is_solid(cell))
+          {
+            solid[c] = 1;
+            if (cell->is_locally_owned())
+              owned_solid_cells.push_back(c);
+            continue;
+          }
         relevant[c] = 1;
         if (cell->is_locally_owned())
           {
@@ -83,13 +112,15 @@ namespace impm
             for (unsigned int e = 0; e < dim; ++e)
               if (e != d)
                 area *= extents[c][e];
-            if (cell->at_boundary(f))
+            // A face of the box: the forest's boundary or a solid cell.
+            if (cell->at_boundary(f) ||
+                (grid != nullptr && grid->is_solid(cell->neighbor(f))))
               {
                 faces.push_back(
                   {-1,
                    static_cast<unsigned char>(d),
                    static_cast<unsigned char>(f % 2),
-                   static_cast<unsigned char>(cell->face(f)->boundary_id()),
+                   static_cast<unsigned char>(f),
                    3,
                    area,
                    extents[c][d]});
@@ -164,30 +195,38 @@ namespace impm
       }
     face_start[n] = faces.size();
 
-    // Cells sharing a vertex.
+    // Cells sharing a vertex: a box cell's box neighbours, a solid cell's
+    // box cells.
     const auto vertex_to_cells = GridTools::vertex_to_cell_map(tria);
     vertex_neighbor_start.assign(n + 1, 0);
     vertex_neighbors.clear();
+    contact_start.assign(n + 1, 0);
+    contacts.clear();
     std::vector<unsigned int> list;
     for (unsigned int c = 0; c < n; ++c)
       {
         vertex_neighbor_start[c] = vertex_neighbors.size();
-        if (!relevant[c])
+        contact_start[c]         = contacts.size();
+        if (!relevant[c] && !solid[c])
           continue;
         list.clear();
         list.push_back(c);
         for (const unsigned int v : cells[c]->vertex_indices())
           for (const auto &other : vertex_to_cells[cells[c]->vertex_index(v)])
-            if (!other->is_artificial())
+            if (relevant[other->active_cell_index()])
               list.push_back(other->active_cell_index());
         std::sort(list.begin() + 1, list.end());
         list.erase(std::unique(list.begin() + 1, list.end()), list.end());
         list.erase(std::remove(list.begin() + 1, list.end(), c), list.end());
-        vertex_neighbors.insert(vertex_neighbors.end(),
-                                list.begin(),
-                                list.end());
+        if (solid[c])
+          contacts.insert(contacts.end(), list.begin() + 1, list.end());
+        else
+          vertex_neighbors.insert(vertex_neighbors.end(),
+                                  list.begin(),
+                                  list.end());
       }
     vertex_neighbor_start[n] = vertex_neighbors.size();
+    contact_start[n]         = contacts.size();
   }
 
   template <int dim>

@@ -162,7 +162,7 @@ namespace impm
       std::pair<typename Triangulation<dim>::active_cell_iterator, Point<dim>>>
       seeds;
     for (const auto &cell : grid.get_triangulation().active_cell_iterators())
-      if (cell->is_locally_owned())
+      if (cell->is_locally_owned() && !grid.is_solid(cell))
         for (unsigned int k = 0; k < n_per_cell; ++k)
           {
             Point<dim>   reference;
@@ -280,7 +280,7 @@ namespace impm
     // share a vertex with it (the time step keeps it within a cell). This
     // replaces the mapping inversions of ParticleHandler's general sort
     // (sort_particles_into_subdomains_and_cells), which bounded the step.
-    table.update(grid.get_triangulation());
+    table.update(grid);
     std::vector<particle_iterator> leaving;
     for (const unsigned int c : occupied_cells())
       {

@@ -369,7 +369,7 @@ namespace impm
     for (const auto &cell : tria.active_cell_iterators())
       if (cell->is_locally_owned())
         {
-          level[cell->active_cell_index()] = cell->level();
+          level[cell->active_cell_index()] = grid.refinement_level(cell);
           rank[cell->active_cell_index()]  = cell->subdomain_id();
         }
     data_out.add_data_vector(level,
@@ -411,7 +411,7 @@ namespace impm
     std::vector<bool>                    shown(tria.n_active_cells(), false);
     std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
     for (const auto &cell : grid.dof_handler.active_cell_iterators())
-      if (cell->is_locally_owned())
+      if (cell->is_locally_owned() && !grid.is_solid(cell))
         {
           cell->get_dof_indices(dofs);
           for (const auto dof : dofs)

@@ -83,8 +83,9 @@ namespace impm
     std::vector<double>   phi;
     std::vector<CellType> type;
 
-    /// Number of band sweeps inside the covering set.
-    static constexpr unsigned int n_sweeps = 4;
+    /// Sweeps of the depth inside the covering set, summed over the
+    /// calls (each call sweeps to the fixed point).
+    unsigned long long n_depth_sweeps = 0;
 
   private:
     /// The distance d and the depth u of compute(), the layer numbers of

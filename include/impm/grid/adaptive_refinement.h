@@ -108,11 +108,15 @@ namespace impm
 
     /**
      * Executes the flags (which may be none: then only repartitions), with
-     * the points and the registered cell fields moved along, and rebuilds
+     * the points and the registered cell fields moved along, refines the
+     * solid cells that became coarser than a box cell they touch
+     * (BackgroundGrid::refine_solid_cells(), with @p table), and rebuilds
      * the dofs. The caller rebuilds the nodal vectors.
      */
     void
-    execute(BackgroundGrid<dim> &grid, MaterialPoints<dim> &points);
+    execute(BackgroundGrid<dim> &grid,
+            CellTable<dim>      &table,
+            MaterialPoints<dim> &points);
 
     /**
      * Splits the points that are too large for their cell and merges those

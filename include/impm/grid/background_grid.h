@@ -17,12 +17,16 @@
 #include <impm/grid/nodal_constraints.h>
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <string>
 
 namespace impm
 {
   using namespace dealii;
+
+  template <int dim>
+  class CellTable;
 
   /// The boundary types of doc/grid.md, one per face of the box.
   enum class BoundaryType
@@ -46,8 +50,20 @@ namespace impm
    * refinement region, the nodal DoFHandler (FE_Q(1)^dim) and the constraints
    * that hold hanging nodes and the velocity conditions.
    *
-   * Boundary ids are deal.II's colorized ones: 0/1 = x-/x+ (Left/Right),
-   * 2/3 = y-/y+ (Bottom/Top), 4/5 = z-/z+ (Front/Back).
+   * The forest (doc/adaptivity_and_parallel.md, "A forest of few trees"):
+   * in 2D and 3D the coarse cells (p4est's trees) have edge Cell size x
+   * 2^base_level, as few as the box allows with the forest covering at most
+   * twice its volume. Where the box's cell counts are no multiple of
+   * 2^base_level the forest reaches beyond the box's upper faces; the cells
+   * there are *solid* (is_solid()): they hold no points and no pressure
+   * unknowns, the cell tables see their faces to the box as the box's walls,
+   * and each is kept at least as fine as the box cells it touches, so that
+   * no box node hangs on a solid cell. A cell's refinement level counts
+   * from the Cell size (refinement_level()).
+   *
+   * Face numbers are deal.II's: 0/1 = x-/x+ (Left/Right), 2/3 = y-/y+
+   * (Bottom/Top), 4/5 = z-/z+ (Front/Back); a box cell's face f on the box's
+   * surface lies on box face f.
    */
   template <int dim>
   class BackgroundGrid
@@ -89,6 +105,52 @@ namespace impm
     bool
     box_contains(const Point<dim> &p) const;
 
+    /**
+     * The solid-cell predicate: true for a cell (active or not) of the
+     * forest that lies outside the box (its centre does; cells never
+     * straddle the box's faces once the grid is built). Solid cells hold
+     * no material; their faces to box cells are walls of the box.
+     */
+    bool
+    is_solid(const typename Triangulation<dim>::cell_iterator &cell) const
+    {
+      const Point<dim> centre = cell->center();
+      for (unsigned int d = 0; d < dim; ++d)
+        if (centre[d] < lower_corner[d] || centre[d] > upper_corner[d])
+          return true;
+      return false;
+    }
+
+    /// Refinement level above the Cell size (negative for coarse solid
+    /// cells).
+    int
+    refinement_level(
+      const typename Triangulation<dim>::cell_iterator &cell) const
+    {
+      return cell->level() - static_cast<int>(base_level);
+    }
+
+    /**
+     * Sets the flags of the locally owned solid cells of @p table so that
+     * each stays as fine as the box cells it touches will be (their
+     * present level and refine flag): a refine flag where it would be
+     * coarser, a coarsen flag where it would be finer. Returns whether a
+     * solid cell is coarser than a box cell it touches now (then the grid
+     * is refined again, refine_solid_cells()).
+     */
+    bool
+    flag_solid_cells(const CellTable<dim> &table) const;
+
+    /**
+     * After a change of the grid: refines the solid cells coarser than a
+     * box cell they touch, until none is (collective; with the caller's
+     * @p execute, which moves what lives on the cells along, and @p table
+     * rebuilt in between).
+     */
+    void
+    refine_solid_cells(CellTable<dim>              &table,
+                       const std::function<void()> &execute);
+
     /// The DoFHandler's iterator of a cell of the triangulation (of a
     /// CellTable entry), for its nodal entries.
     typename DoFHandler<dim>::active_cell_iterator
@@ -108,6 +170,10 @@ namespace impm
     // Declared before everything that subscribes to it (destroyed last).
     std::unique_ptr<Triangulation<dim>> triangulation;
 
+    /// Sets base_level, the trees and the forest's upper corner.
+    void
+    choose_forest();
+
   public:
     /// The box and its coarse cells, by name (doc/checkpoint.md);
     /// check_saved() throws InputError when @p state was written on another
@@ -121,6 +187,14 @@ namespace impm
     Point<dim>                        upper_corner;
     double                            cell_size = 0;
     std::array<unsigned int, dim>     n_cells_per_direction;
+    /// The forest: trees of edge cell_size x 2^base_level, as many per
+    /// direction, covering the box up to forest_upper_corner.
+    unsigned int                      base_level = 0;
+    std::array<unsigned int, dim>     n_trees_per_direction;
+    Point<dim>                        forest_upper_corner;
+    /// Active cells of the box (not solid) on all ranks; set by
+    /// setup_dofs().
+    types::global_cell_index          n_box_cells = 0;
     std::array<BoundaryType, 2 * dim> boundary_types;
     unsigned int                      static_refinement_levels = 0;
     Functions::ParsedFunction<dim>    static_refinement_region;

@@ -5,6 +5,8 @@
 
 #include <deal.II/grid/tria.h>
 
+#include <impm/grid/background_grid.h>
+
 #include <array>
 #include <boost/signals2/connection.hpp>
 #include <vector>
@@ -23,6 +25,12 @@ namespace impm
    *
    * Cell-centred fields themselves are plain std::vectors indexed the same
    * way; exchange_to_ghosts() copies the owners' values onto the ghosts.
+   *
+   * Built from a BackgroundGrid, the table leaves out its solid cells
+   * (BackgroundGrid::is_solid()): they are neither owned nor relevant here,
+   * have no faces and are nobody's vertex neighbour, and a box cell's face
+   * towards one is a boundary face of the box. They are listed apart, with
+   * the box cells they touch (for the refinement that keeps them as fine).
    */
   template <int dim>
   class CellTable
@@ -53,7 +61,11 @@ namespace impm
     CellTable &
     operator=(const CellTable &) = delete;
 
-    /// Rebuilds the table if @p tria changed since the last call.
+    /// Rebuilds the table if the grid changed since the last call.
+    void
+    update(const BackgroundGrid<dim> &grid);
+
+    /// The same for a triangulation without solid cells.
     void
     update(const Triangulation<dim> &tria);
 
@@ -117,14 +129,36 @@ namespace impm
     std::vector<unsigned int> owned_cells;
     /// The ghost cells, in the triangulation's order.
     std::vector<unsigned int> ghost_cells;
+    /// 1 for the solid cells (locally owned or ghost).
+    std::vector<unsigned char> solid;
+    /// The locally owned solid cells.
+    std::vector<unsigned int> owned_solid_cells;
+
+    /// The box cells (owned or ghost) sharing a vertex with solid cell @p s.
+    const unsigned int *
+    solid_contacts_begin(const unsigned int s) const
+    {
+      return contacts.data() + contact_start[s];
+    }
+    const unsigned int *
+    solid_contacts_end(const unsigned int s) const
+    {
+      return contacts.data() + contact_start[s + 1];
+    }
 
   private:
+    void
+    build(const Triangulation<dim> &tria, const BackgroundGrid<dim> *grid);
+
     const Triangulation<dim>   *triangulation = nullptr;
+    const BackgroundGrid<dim>  *solid_grid    = nullptr;
     bool                        changed       = true;
     boost::signals2::connection connection;
     std::vector<unsigned int>   face_start;
     std::vector<Face>           faces;
     std::vector<unsigned int>   vertex_neighbor_start;
     std::vector<unsigned int>   vertex_neighbors;
+    std::vector<unsigned int>   contact_start;
+    std::vector<unsigned int>   contacts;
   };
 } // namespace impm

@@ -58,7 +58,7 @@ namespace impm
       void
       update_cell_table() const
       {
-        cells.update(grid.get_triangulation());
+        cells.update(grid);
         if (points.gimp)
           gimp.update(cells, grid);
       }

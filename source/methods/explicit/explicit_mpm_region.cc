@@ -53,7 +53,7 @@ namespace impm
     // local storage (owned, then ghost), so the particle loops neither look
     // up global indices nor go through the constraints where a cell has no
     // hanging node.
-    cells.update(grid.get_triangulation());
+    cells.update(grid);
     const auto                          &partitioner = *mass.get_partitioner();
     const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
     std::vector<types::global_dof_index> dof_indices(n_dofs);

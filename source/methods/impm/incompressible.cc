@@ -64,7 +64,7 @@ namespace impm
         return;
       auto &cells     = this->scene.cells;
       auto &level_set = this->scene.level_set;
-      cells.update(this->scene.grid.get_triangulation());
+      cells.update(this->scene.grid);
       cells.exchange_to_ghosts(level_set.phi);
       level_set.type.resize(cells.n_cells());
       for (unsigned int c = 0; c < cells.n_cells(); ++c)

@@ -124,7 +124,7 @@ namespace impm
   void
   IncompressibleMPM<dim>::update_dof_cache()
   {
-    table.update(grid.get_triangulation());
+    table.update(grid);
     if (dof_cache_generation == table.generation && !cell_dofs.empty())
       return;
     dof_cache_generation = table.generation;
@@ -313,6 +313,9 @@ namespace impm
           std::max(particle_surface.phi[c] - band,
                    std::min(particle_surface.phi[c] + band, level_set.phi[c]));
       }
+    // The ghosts' particle-built phi sees only this rank's points: the
+    // owners' values, for the next advection's differences.
+    table.exchange_to_ghosts(level_set.phi);
     if (++n_advections % reinitialization_interval == 0)
       advected.reinitialize(table, level_set.phi, reinitialization_iterations);
     for (unsigned int c = 0; c < table.n_cells(); ++c)
