@@ -211,7 +211,7 @@ check()
     if (cell->is_locally_owned() &&
         sim->points.handler.n_particles_in_cell(cell) > 0)
       cell->set_refine_flag();
-  sim->adaptive.execute(sim->grid, sim->get_cells(), sim->points);
+  sim->adaptive.execute(sim->grid, sim->cells, sim->points);
   const auto split =
     sim->adaptive.split_and_merge(sim->grid, sim->cells, sim->points, 0.);
   const Sums<dim> refined = sums(sim->points);
@@ -227,7 +227,7 @@ check()
   for (const auto &cell : sim->grid.get_triangulation().active_cell_iterators())
     if (cell->is_locally_owned() && cell->level() > 0)
       cell->set_coarsen_flag();
-  sim->adaptive.execute(sim->grid, sim->get_cells(), sim->points);
+  sim->adaptive.execute(sim->grid, sim->cells, sim->points);
   const auto merged =
     sim->adaptive.split_and_merge(sim->grid, sim->cells, sim->points, 0.);
   const Sums<dim> coarsened = sums(sim->points);
