@@ -194,6 +194,7 @@ namespace impm
         for (const unsigned int k : table.ghost_cells)
           reset(k);
       }
+    ++n_computes;
     update_region(table, points); // and d in its first layer
     // The loops below visit the region's cells only; the vectors are
     // filled, not visited, outside it.
@@ -253,6 +254,7 @@ namespace impm
                 }
             }
         table.exchange_to_ghosts(d);
+        ++n_distance_sweeps;
         changed = Utilities::MPI::logical_or(changed, table.communicator);
       }
 

@@ -83,9 +83,10 @@ namespace impm
     std::vector<double>   phi;
     std::vector<CellType> type;
 
-    /// Sweeps of the depth inside the covering set, summed over the
-    /// calls (each call sweeps to the fixed point).
-    unsigned long long n_depth_sweeps = 0;
+    /// Calls of compute(), and the sweeps of the distance d and of the
+    /// depth u they made (each sweeps to the fixed point).
+    unsigned long long n_computes = 0, n_distance_sweeps = 0,
+                       n_depth_sweeps = 0;
 
   private:
     /// The distance d and the depth u of compute(), the layer numbers of

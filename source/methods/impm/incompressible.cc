@@ -153,7 +153,13 @@ namespace impm
           << " times, preconditioner set up " << pp.n_setups
           << " times and recomputed on kept aggregates " << pp.n_recomputes
           << " times; level set "
-          << level_set_wall * per_cell << " us per fluid cell; "
+          << level_set_wall * per_cell << " us per fluid cell ("
+          << static_cast<double>(impm.level_set.n_distance_sweeps) /
+               std::max(impm.level_set.n_computes, 1ull)
+          << " distance and "
+          << static_cast<double>(impm.level_set.n_depth_sweeps) /
+               std::max(impm.level_set.n_computes, 1ull)
+          << " depth sweeps per call); "
           << std::setprecision(2)
           << 100 * (assembly + setup + cg) /
                std::max(stepping_wall_time, 1e-300)
