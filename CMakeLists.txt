@@ -38,6 +38,9 @@ list(REMOVE_ITEM IMPM_LIBRARY_SOURCES ${CMAKE_SOURCE_DIR}/source/main.cc)
 add_library(impm_library SHARED ${IMPM_LIBRARY_SOURCES})
 target_include_directories(impm_library PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/include)
 deal_ii_setup_target(impm_library)
+# zlib: the points' VTU pieces are compressed array by array (doc/output.md).
+find_package(ZLIB REQUIRED)
+target_link_libraries(impm_library ZLIB::ZLIB)
 # The particle kernels: vectorized for this machine's instruction set (AVX2 and
 # FMA; not AVX-512, which valgrind cannot run and Zen 4 splits in halves).
 file(GLOB IMPM_KERNEL_SOURCES ${CMAKE_SOURCE_DIR}/source/methods/explicit/explicit_mpm*.cc)

@@ -20,10 +20,14 @@
 #include <boost/serialization/vector.hpp>
 
 #include <cstdint>
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <numeric>
 #include <sstream>
+
+#include <zlib.h>
 
 namespace impm
 {
@@ -35,8 +39,10 @@ namespace impm
     class ParticlePatches : public DataOutInterface<0, dim>
     {
     public:
+      /// With @p with_patches false only the names (for the VTU record).
       ParticlePatches(const MaterialPoints<dim> &points,
-                      const unsigned int         rank)
+                      const unsigned int         rank,
+                      const bool                 with_patches = true)
       {
         using Props               = ParticleProperties<dim>;
         static const char *axes[] = {"x", "y", "z"};
@@ -53,6 +59,8 @@ namespace impm
         names.push_back("rank");
         names.push_back("id");
 
+        if (!with_patches)
+          return;
         patches.reserve(points.handler.n_locally_owned_particles());
         for (const auto &particle : points.handler)
           {
@@ -115,6 +123,145 @@ namespace impm
       DataOutBase::VtkFlags flags;
       flags.compression_level = DataOutBase::VtkFlags::best_speed;
       return flags;
+    }
+
+    // Base64 of @p size bytes (RFC 4648, padded), as VTK's binary format
+    // wants it.
+    void
+    write_base64(std::ostream &out, const unsigned char *data, std::size_t size)
+    {
+      static const char table[] =
+        "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+      std::string text;
+      text.reserve(4 * ((size + 2) / 3));
+      for (std::size_t i = 0; i < size; i += 3)
+        {
+          const unsigned int n = size - i;
+          const std::uint32_t word =
+            (std::uint32_t(data[i]) << 16) |
+            (n > 1 ? std::uint32_t(data[i + 1]) << 8 : 0) |
+            (n > 2 ? std::uint32_t(data[i + 2]) : 0);
+          text += table[(word >> 18) & 63];
+          text += table[(word >> 12) & 63];
+          text += n > 1 ? table[(word >> 6) & 63] : '=';
+          text += n > 2 ? table[word & 63] : '=';
+        }
+      out << text;
+    }
+
+    // One DataArray's content in VTK's compressed binary form: a header
+    // of four UInt32 (one block, its size twice, the compressed size) and
+    // the zlib block, each in base64, as deal.II's write_vtu writes them.
+    template <typename T>
+    void
+    write_compressed_array(std::ostream &out, const std::vector<T> &data)
+    {
+      const uLong size       = data.size() * sizeof(T);
+      uLongf      compressed = compressBound(size);
+      std::vector<unsigned char> block(compressed);
+      const int status = compress2(block.data(),
+                                   &compressed,
+                                   reinterpret_cast<const Bytef *>(data.data()),
+                                   size,
+                                   Z_BEST_SPEED);
+      AssertThrow(status == Z_OK, ExcMessage("zlib failed to compress"));
+      const std::uint32_t header[4] = {1,
+                                       static_cast<std::uint32_t>(size),
+                                       static_cast<std::uint32_t>(size),
+                                       static_cast<std::uint32_t>(compressed)};
+      write_base64(out,
+                   reinterpret_cast<const unsigned char *>(header),
+                   sizeof(header));
+      write_base64(out, block.data(), compressed);
+      out << '\n';
+    }
+
+    /**
+     * The material points' VTU piece written field by field from the
+     * particle handler: the file deal.II's write_vtu makes of
+     * ParticlePatches (the same arrays, names and compression), without a
+     * patch per point and the copies deal.II makes of them (doc/output.md).
+     */
+    template <int dim>
+    void
+    write_points_vtu(std::ostream              &out,
+                     const MaterialPoints<dim> &points,
+                     const unsigned int         rank)
+    {
+      using Props      = ParticleProperties<dim>;
+      const auto    n  = points.handler.n_locally_owned_particles();
+      constexpr int nt = Props::n_tensor_components;
+      static const char *axes[] = {"x", "y", "z"};
+      std::vector<float> location(3 * n, 0.f), velocity;
+      std::vector<std::vector<float>> scalars(4 + nt,
+                                              std::vector<float>(n));
+      velocity.assign((dim == 1 ? 1 : 3) * n, 0.f);
+      std::size_t i = 0;
+      for (const auto &particle : points.handler)
+        {
+          const auto props = particle.get_properties();
+          for (unsigned int d = 0; d < dim; ++d)
+            {
+              location[3 * i + d] = particle.get_location()[d];
+              velocity[(dim == 1 ? 1 : 3) * i + d] = props[Props::velocity + d];
+            }
+          const auto sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
+          scalars[0][i] = -trace(sigma) / dim;
+          for (unsigned int c = 0; c < nt; ++c)
+            scalars[1 + c][i] = props[Props::stress + c];
+          scalars[1 + nt][i] = props[Props::material_id];
+          scalars[2 + nt][i] = rank;
+          scalars[3 + nt][i] = particle.get_id();
+          ++i;
+        }
+      std::vector<std::string> names = {"pressure"};
+      for (unsigned int c = 0; c < nt; ++c)
+        {
+          const auto ij = SymmetricTensor<2, dim>::unrolled_to_component_indices(c);
+          names.push_back(std::string("stress_") + axes[ij[0]] + axes[ij[1]]);
+        }
+      names.insert(names.end(), {"material_id", "rank", "id"});
+
+      out << "<?xml version=\"1.0\" ?> \n"
+          << "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
+             "compressor=\"vtkZLibDataCompressor\" byte_order=\"LittleEndian\">\n"
+          << "<UnstructuredGrid>\n"
+          << "<Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n
+          << "\" >\n"
+          << "  <Points>\n"
+          << "    <DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+             "format=\"binary\">\n";
+      write_compressed_array(out, location);
+      out << "    </DataArray>\n  </Points>\n\n  <Cells>\n"
+          << "    <DataArray type=\"Int32\" Name=\"connectivity\" "
+             "format=\"binary\">\n";
+      std::vector<std::int32_t> index(n);
+      std::iota(index.begin(), index.end(), 0);
+      write_compressed_array(out, index);
+      out << "    </DataArray>\n"
+          << "    <DataArray type=\"Int32\" Name=\"offsets\" "
+             "format=\"binary\">\n";
+      for (auto &k : index)
+        ++k;
+      write_compressed_array(out, index);
+      out << "    </DataArray>\n"
+          << "    <DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n";
+      write_compressed_array(out, std::vector<std::uint8_t>(n, 1)); // VTK_VERTEX
+      out << "    </DataArray>\n  </Cells>\n"
+          << "  <PointData Scalars=\"scalars\">\n"
+          << "    <DataArray type=\"Float32\" Name=\"velocity\""
+          << (dim == 1 ? "" : " NumberOfComponents=\"3\"")
+          << " format=\"binary\">\n";
+      write_compressed_array(out, velocity);
+      out << "    </DataArray>\n";
+      for (unsigned int k = 0; k < names.size(); ++k)
+        {
+          out << "    <DataArray type=\"Float32\" Name=\"" << names[k]
+              << "\" format=\"binary\">\n";
+          write_compressed_array(out, scalars[k]);
+          out << "    </DataArray>\n";
+        }
+      out << "  </PointData>\n </Piece>\n </UnstructuredGrid>\n</VTKFile>\n";
     }
 
     std::string
@@ -329,7 +476,8 @@ namespace impm
   {
     ParticlePatches<dim> patches(points,
                                  Utilities::MPI::this_mpi_process(
-                                   communicator));
+                                   communicator),
+                                 format == OutputFormat::hdf5);
     if (format == OutputFormat::hdf5)
       {
         particle_entries.emplace_back(
@@ -337,8 +485,29 @@ namespace impm
           write_hdf5_frame(patches, directory, base, time, communicator));
         return;
       }
-    patches.set_flags(fast_vtk_flags());
-    write_pieces_and_record(directory, base, communicator, patches);
+    // The piece array by array; the record from the patches' names.
+    struct Writer
+    {
+      const ParticlePatches<dim> &patches;
+      const MaterialPoints<dim>  &points;
+      const unsigned int          rank;
+      void
+      write_vtu(std::ostream &out) const
+      {
+        write_points_vtu(out, points, rank);
+      }
+      void
+      write_pvtu_record(std::ostream                   &out,
+                        const std::vector<std::string> &pieces) const
+      {
+        patches.write_pvtu_record(out, pieces);
+      }
+    };
+    write_pieces_and_record(
+      directory,
+      base,
+      communicator,
+      Writer{patches, points, Utilities::MPI::this_mpi_process(communicator)});
     particle_records.emplace_back(time, base + ".pvtu");
   }
 
@@ -364,14 +533,67 @@ namespace impm
                              std::vector<std::string>(dim, "nodal_mass"),
                              DataOut<dim>::type_dof_data,
                              interpretation);
-    const auto   &tria = grid.get_triangulation();
-    Vector<float> level(tria.n_active_cells()), rank(tria.n_active_cells());
-    for (const auto &cell : tria.active_cell_iterators())
-      if (cell->is_locally_owned())
+    // The frame shows the cells where the grid carries the solution, those
+    // with nodal mass at a vertex (doc/output.md): the empty rest of the
+    // box costs no output, and no loop here visits it. Mass lies on the
+    // vertices of the cells with points, of their neighbours (GIMP) and on
+    // hanging nodes' masters, so the cells with mass at a vertex lie within
+    // three rings of vertex neighbours around the cells with points (on
+    // any rank).
+    // The mass at the vertices on other ranks' nodes, too (the engine's
+    // vector is not ghosted here; a collective copy, as DataOut makes one).
+    const auto           &tria  = grid.get_triangulation();
+    const CellTable<dim> &table = mpm.cell_table();
+    typename ExplicitMPM<dim>::Vector mass(mpm.mass);
+    mass.update_ghost_values();
+    std::vector<unsigned char> near(table.n_cells(), 0);
+    // From the cells with points here and the ghost cells (which may hold
+    // another rank's points next to this rank's cells).
+    std::vector<unsigned int> candidates(mpm.occupied_cells());
+    candidates.insert(candidates.end(),
+                      table.ghost_cells.begin(),
+                      table.ghost_cells.end());
+    for (const unsigned int c : candidates)
+      near[c] = 1;
+    for (unsigned int ring = 0, begin = 0; ring < 3; ++ring)
+      {
+        const unsigned int end = candidates.size();
+        for (unsigned int i = begin; i < end; ++i)
+          for (auto k = table.vertex_neighbors_begin(candidates[i]);
+               k != table.vertex_neighbors_end(candidates[i]);
+               ++k)
+            if (!near[*k])
+              {
+                near[*k] = 1;
+                candidates.push_back(*k);
+              }
+        begin = end;
+      }
+    std::vector<unsigned int>            shown; // active cell indices
+    std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
+    for (const unsigned int c : candidates)
+      if (table.owned[c])
         {
-          level[cell->active_cell_index()] = grid.refinement_level(cell);
-          rank[cell->active_cell_index()]  = cell->subdomain_id();
+          grid.dof_cell(table.cells[c])->get_dof_indices(dofs);
+          for (const auto dof : dofs)
+            if (mass(dof) > 0)
+              {
+                shown.push_back(table.cells[c]->active_cell_index());
+                break;
+              }
         }
+    // DataOut visits them in the triangulation's order.
+    std::sort(shown.begin(), shown.end());
+    std::vector<int> position(tria.n_active_cells(), -1);
+    for (unsigned int i = 0; i < shown.size(); ++i)
+      position[shown[i]] = i;
+
+    Vector<float> level(tria.n_active_cells()), rank(tria.n_active_cells());
+    for (const unsigned int c : shown)
+      {
+        level[c] = grid.refinement_level(table.cells[c]);
+        rank[c]  = table.cells[c]->subdomain_id();
+      }
     data_out.add_data_vector(level,
                              "refinement_level",
                              DataOut<dim>::type_cell_data);
@@ -382,16 +604,14 @@ namespace impm
         p.reinit(tria.n_active_cells());
         phi.reinit(tria.n_active_cells());
         type.reinit(tria.n_active_cells());
-        for (const auto &cell : tria.active_cell_iterators())
-          if (cell->is_locally_owned())
-            {
-              const unsigned int c = cell->active_cell_index();
-              p[c]    = c < pressure->size() ? (*pressure)[c] : 0.;
-              phi[c]  = c < level_set->phi.size() ? level_set->phi[c] : 0.;
-              type[c] = c < level_set->type.size() ?
-                          static_cast<double>(level_set->type[c]) :
-                          0.;
-            }
+        for (const unsigned int c : shown)
+          {
+            p[c]    = c < pressure->size() ? (*pressure)[c] : 0.;
+            phi[c]  = c < level_set->phi.size() ? level_set->phi[c] : 0.;
+            type[c] = c < level_set->type.size() ?
+                        static_cast<double>(level_set->type[c]) :
+                        0.;
+          }
         data_out.add_data_vector(p, "pressure", DataOut<dim>::type_cell_data);
         data_out.add_data_vector(phi,
                                  "level_set",
@@ -400,42 +620,18 @@ namespace impm
                                  "cell_type",
                                  DataOut<dim>::type_cell_data);
       }
-    // The frame shows the cells where the grid carries the solution, those
-    // with nodal mass at a vertex (the cells with points and the ring
-    // around them): the empty rest of the box costs no output
-    // (doc/output.md).
-    // The mass at the vertices on other ranks' nodes, too (the engine's
-    // vector is not ghosted here; a collective copy, as DataOut makes one).
-    typename ExplicitMPM<dim>::Vector mass(mpm.mass);
-    mass.update_ghost_values();
-    std::vector<bool>                    shown(tria.n_active_cells(), false);
-    std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
-    for (const auto &cell : grid.dof_handler.active_cell_iterators())
-      if (cell->is_locally_owned() && !grid.is_solid(cell))
-        {
-          cell->get_dof_indices(dofs);
-          for (const auto dof : dofs)
-            if (mass(dof) > 0)
-              {
-                shown[cell->active_cell_index()] = true;
-                break;
-              }
-        }
     using cell_iterator = typename Triangulation<dim>::cell_iterator;
-    const auto next_shown = [&shown](const Triangulation<dim> &t,
-                                     cell_iterator             cell) {
-      const auto end = t.end();
-      while (cell != end &&
-             !(cell->is_active() && shown[cell->active_cell_index()]))
-        ++cell;
-      return cell;
+    const auto cell_of  = [&table, &shown](const Triangulation<dim> &t,
+                                          const int                 i) {
+      return i < static_cast<int>(shown.size()) ?
+               cell_iterator(table.cells[shown[i]]) :
+               t.end();
     };
     data_out.set_cell_selection(
-      [next_shown](const Triangulation<dim> &t) {
-        return next_shown(t, t.begin_active());
-      },
-      [next_shown](const Triangulation<dim> &t, const cell_iterator &cell) {
-        return next_shown(t, std::next(cell));
+      [cell_of](const Triangulation<dim> &t) { return cell_of(t, 0); },
+      [cell_of, &position](const Triangulation<dim> &t,
+                           const cell_iterator      &cell) {
+        return cell_of(t, position[cell->active_cell_index()] + 1);
       });
     data_out.build_patches(grid.mapping);
     if (format == OutputFormat::hdf5)

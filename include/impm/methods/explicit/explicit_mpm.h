@@ -84,6 +84,13 @@ namespace impm
       return occupied;
     }
 
+    /// The cell table the engine works on.
+    const CellTable<dim> &
+    cell_table() const
+    {
+      return cells;
+    }
+
     /// The region's nodal entries as indices into the vectors' local
     /// storage: the locally owned ones first, n_active_owned of them, then
     /// ghost ones.
