@@ -422,13 +422,8 @@ namespace impm
     // Each pass refines by one level; the levels bound the passes.
     for (unsigned int pass = 0; pass < 32; ++pass)
       {
+        // Called after an execution, which cleared every flag.
         table.update(*this);
-        for (const auto &cell : triangulation->active_cell_iterators())
-          if (cell->is_locally_owned())
-            {
-              cell->clear_refine_flag();
-              cell->clear_coarsen_flag();
-            }
         bool any = false;
         for (const unsigned int s : table.owned_solid_cells)
           {

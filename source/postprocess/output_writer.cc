@@ -33,6 +33,25 @@ namespace impm
 {
   namespace
   {
+    /// The points' scalar fields after the velocity, as INTERFACE.md names
+    /// them: pressure, the stress components, material_id, rank, id.
+    template <int dim>
+    std::vector<std::string>
+    point_scalar_names()
+    {
+      static const char       *axes[] = {"x", "y", "z"};
+      std::vector<std::string> names  = {"pressure"};
+      for (unsigned int i = 0; i < ParticleProperties<dim>::n_tensor_components;
+           ++i)
+        {
+          const auto ij =
+            SymmetricTensor<2, dim>::unrolled_to_component_indices(i);
+          names.push_back(std::string("stress_") + axes[ij[0]] + axes[ij[1]]);
+        }
+      names.insert(names.end(), {"material_id", "rank", "id"});
+      return names;
+    }
+
     /// The material points as dim-0 patches, with the fields INTERFACE.md
     /// names.
     template <int dim>
@@ -44,20 +63,10 @@ namespace impm
                       const unsigned int         rank,
                       const bool                 with_patches = true)
       {
-        using Props               = ParticleProperties<dim>;
-        static const char *axes[] = {"x", "y", "z"};
-        for (unsigned int d = 0; d < dim; ++d)
-          names.push_back("velocity");
-        names.push_back("pressure");
-        for (unsigned int i = 0; i < Props::n_tensor_components; ++i)
-          {
-            const auto ij =
-              SymmetricTensor<2, dim>::unrolled_to_component_indices(i);
-            names.push_back(std::string("stress_") + axes[ij[0]] + axes[ij[1]]);
-          }
-        names.push_back("material_id");
-        names.push_back("rank");
-        names.push_back("id");
+        using Props = ParticleProperties<dim>;
+        names.assign(dim, "velocity");
+        const auto scalars = point_scalar_names<dim>();
+        names.insert(names.end(), scalars.begin(), scalars.end());
 
         if (!with_patches)
           return;
@@ -191,7 +200,6 @@ namespace impm
       using Props      = ParticleProperties<dim>;
       const auto    n  = points.handler.n_locally_owned_particles();
       constexpr int nt = Props::n_tensor_components;
-      static const char *axes[] = {"x", "y", "z"};
       std::vector<float> location(3 * n, 0.f), velocity;
       std::vector<std::vector<float>> scalars(4 + nt,
                                               std::vector<float>(n));
@@ -214,13 +222,7 @@ namespace impm
           scalars[3 + nt][i] = particle.get_id();
           ++i;
         }
-      std::vector<std::string> names = {"pressure"};
-      for (unsigned int c = 0; c < nt; ++c)
-        {
-          const auto ij = SymmetricTensor<2, dim>::unrolled_to_component_indices(c);
-          names.push_back(std::string("stress_") + axes[ij[0]] + axes[ij[1]]);
-        }
-      names.insert(names.end(), {"material_id", "rank", "id"});
+      const std::vector<std::string> names = point_scalar_names<dim>();
 
       out << "<?xml version=\"1.0\" ?> \n"
           << "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
