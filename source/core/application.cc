@@ -38,12 +38,20 @@ namespace impm
         {
           const std::string &a     = arguments[i];
           auto               value = [&](const std::string &option) {
-            if (a.size() > option.size() &&
-                a.compare(0, option.size() + 1, option + "=") == 0)
-              return a.substr(option.size() + 1);
-            if (i + 1 >= arguments.size())
+            std::string v;
+            if (a.compare(0, option.size() + 1, option + "=") == 0)
+              v = a.substr(option.size() + 1);
+            else if (i + 1 < arguments.size())
+              v = arguments[++i];
+            else
               throw InputError(option + " needs a value.\n" + usage);
-            return arguments[++i];
+            if (dealii::Utilities::trim(v).empty())
+              throw InputError(option + " is given an empty value; it needs " +
+                               (option == "--set" ?
+                                  "'Subsection/Name=value'" :
+                                  "the name of a directory") +
+                               ".\n" + usage);
+            return v;
           };
           if (a == "--print-parameters")
             line.print_parameters = true;
@@ -142,6 +150,29 @@ namespace impm
         if (line.parameter_file.empty())
           throw InputError(std::string("no parameter file given\n") + usage);
 
+        // deal.II chooses the format by the extension and names neither
+        // the file nor a directory given in its place.
+        {
+          namespace fs = std::filesystem;
+          const std::string &name = line.parameter_file;
+          std::error_code    error;
+          const auto         status = fs::status(name, error);
+          if (!fs::exists(status))
+            throw InputError("the parameter file " + name +
+                             " does not exist.");
+          if (fs::is_directory(status))
+            throw InputError("the parameter file " + name +
+                             " is a directory; give a .prm, .json or .xml "
+                             "file.");
+          const std::string extension = fs::path(name).extension().string();
+          if (extension != ".prm" && extension != ".json" &&
+              extension != ".xml")
+            throw InputError("the parameter file " + name + " has " +
+                             (extension.empty() ?
+                                std::string("no extension") :
+                                "the extension " + extension) +
+                             "; impm reads .prm, .json and .xml files.");
+        }
         std::ifstream file(line.parameter_file);
         if (!file)
           throw InputError("cannot read the parameter file " +

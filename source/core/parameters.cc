@@ -83,7 +83,10 @@ namespace impm
                                                        : Mode::simulate;
     end_time = prm.get_double("End time");
     require_positive("End time", end_time);
-    output_directory = prm.get("Output directory");
+    output_directory = Utilities::trim(prm.get("Output directory"));
+    if (output_directory.empty())
+      throw InputError("Output directory is empty: it must name the "
+                       "directory for the run's files (e.g. output/run).");
     prm.enter_subsection("Gravity");
     gravity = parse_point<dim>(prm, "Vector");
     prm.leave_subsection();

@@ -38,7 +38,11 @@ namespace impm
       , grid(communicator)
       , timer_stream(progress_stream,
                      Utilities::MPI::this_mpi_process(communicator) == 0)
-      , timer(communicator,
+      // Each rank times its own phases (the summary's statistics over the
+      // ranks are collective, print_summary): a TimerOutput on the whole
+      // communicator synchronises every section and, destroyed while an
+      // error unwinds, prints a banner before impm's message.
+      , timer(MPI_COMM_SELF,
               timer_stream,
               TimerOutput::never,
               TimerOutput::wall_times)
@@ -213,6 +217,20 @@ namespace impm
     const bool        stability = parameters.mode == Mode::stability_analysis;
     const bool moving_mesh =
       time_stepping.scheme == StressUpdateScheme::moving_mesh;
+    // Each output interval is a statistics row (and a frame): a schedule
+    // beyond what a run can write, or below the time's resolution, would
+    // not end.
+    if (!stability &&
+        parameters.end_time / postprocessors.output_interval >
+          TimeControl::max_steps)
+      throw InputError(
+        "Postprocess/Output interval = " +
+        number_text(postprocessors.output_interval) +
+        " is not allowed with End time = " + number_text(parameters.end_time) +
+        ": it asks for " +
+        number_text(parameters.end_time / postprocessors.output_interval) +
+        " outputs; it must be at least End time / " +
+        number_text(TimeControl::max_steps) + ".");
     if ((checkpoint.interval > 0 || checkpoint.resume) && moving_mesh &&
         !stability)
       throw InputError(

@@ -161,7 +161,13 @@ namespace impm
       static_cast<double>(points.n_removed())};
     for (const double v : postprocessors.values(state()))
       row.push_back(v);
-    statistics->add_row(row);
+    for (const std::string &column : statistics->add_row(row))
+      if (Utilities::MPI::this_mpi_process(communicator) == 0)
+        progress_stream << "impm: note: " << column << " is undefined at t = "
+                        << time.time
+                        << " and written as nan in statistics.csv (see "
+                           "doc/output.md for when)."
+                        << std::endl;
     if (writer)
       {
         mpm.update_grid(0., time.time);

@@ -1,6 +1,7 @@
 #include <deal.II/base/utilities.h>
 
 #include <impm/core/exceptions.h>
+#include <impm/core/parameter_tools.h>
 #include <impm/core/time_control.h>
 
 #include <cmath>
@@ -45,6 +46,20 @@ namespace impm
         std::to_string(step) +
         ") is not positive, finite and large enough to advance time: "
         "the run has become unstable; lower the CFL number.");
+    // A step so small that End time is out of reach (a CFL number, a
+    // density or a viscosity far out of range, an End time far away)
+    // would run without progress for ever: stop and say why.
+    const double steps_left = (end_time - time) / dt;
+    if (steps_left > max_steps)
+      throw RunFailure(
+        "the time step dt = " + number_text(dt) + " at time " +
+        number_text(time) + " (step " + std::to_string(step) +
+        ") would need " + number_text(steps_left) +
+        " more steps to reach End time = " + number_text(end_time) +
+        ", more than the " + number_text(max_steps) +
+        " a run can take: check End time, the CFL number or Fixed time "
+        "step, and the Material parameters that set the time step (a "
+        "density, stiffness, sound speed or viscosity far out of range).");
     return dt;
   }
 

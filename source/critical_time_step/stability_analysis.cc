@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <iomanip>
 
@@ -280,6 +281,23 @@ namespace impm
                          one_cell / original,
                          two_cell / original}});
       }
+
+    // A ratio of two infinite (or zero) time steps, e.g. a layout in which
+    // no mode oscillates, is undefined: nan, never an infinity.
+    static const char *const names[] = {
+      "xi", "R_exact", "R_original", "R_one_cell", "R_two_cell"};
+    for (auto &row : rows)
+      for (unsigned int k = 1; k < row.size(); ++k)
+        if (!std::isfinite(row[k]))
+          {
+            progress_stream << "impm: note: " << names[k] << " at xi = "
+                            << row[0]
+                            << " is undefined (a critical time step it "
+                               "compares is infinite or zero) and written "
+                               "as nan."
+                            << std::endl;
+            row[k] = std::numeric_limits<double>::quiet_NaN();
+          }
 
     // The folder only now, so that bad input leaves nothing behind.
     std::error_code code;

@@ -9,10 +9,12 @@
 
 #include <impm/grid/background_grid.h>
 #include <impm/grid/cell_table.h>
+#include <impm/core/collective_check.h>
 #include <impm/core/exceptions.h>
 #include <impm/core/parameter_tools.h>
 
 #include <cmath>
+#include <unistd.h>
 #include <limits>
 
 namespace impm
@@ -224,6 +226,14 @@ namespace impm
             ": each upper coordinate must exceed the lower one.");
         const double length = upper_corner[d] - lower_corner[d];
         const double n      = std::round(length / cell_size);
+        if (!std::isfinite(length) || !(n <= max_cells_per_direction))
+          throw InputError(
+            "Grid/Cell size = " + prm.get("Cell size") +
+            " divides the box edge of length " + number_text(length) +
+            " in coordinate " + std::to_string(d) + " into " +
+            number_text(n) + " cells; at most " +
+            number_text(max_cells_per_direction) +
+            " per coordinate are allowed.");
         if (n < 1 || std::abs(n * cell_size - length) > 1e-8 * length)
           throw InputError("Grid/Cell size = " + prm.get("Cell size") +
                            " does not divide the box edge of length " +
@@ -240,10 +250,82 @@ namespace impm
     prm.enter_subsection("Static refinement");
     static_refinement_levels = prm.get_integer("Levels");
     prm.enter_subsection("Region");
-    static_refinement_region.parse_parameters(prm);
+    static_refinement_expression = parse_function(static_refinement_region,
+                                                  prm,
+                                                  "Grid/Static refinement/Region");
     prm.leave_subsection();
     prm.leave_subsection();
     prm.leave_subsection();
+    require_memory_for_cells();
+  }
+
+  template <int dim>
+  void
+  BackgroundGrid<dim>::require_memory_for_cells() const
+  {
+    // Measured peak memory of an almost empty box (doc/grid.md): about
+    // 600 bytes per cell in 2D and 1.5 kB in 3D, 1D taken as 2D.
+    const double bytes_per_cell = (dim == 3 ? 1500. : 600.);
+    double       n_cells        = 1;
+    for (unsigned int d = 0; d < dim; ++d)
+      n_cells *= n_cells_per_direction[d];
+    // The static refinement multiplies the cells of its region by
+    // 2^(dim levels); the region's share of the box from a lattice of
+    // about 4096 samples.
+    if (static_refinement_levels > 0)
+      {
+        const unsigned int m = dim == 1 ? 4096 : (dim == 2 ? 64 : 16);
+        unsigned int       inside = 0;
+        for (unsigned int k = 0; k < Utilities::pow(m, dim); ++k)
+          {
+            Point<dim>   x;
+            unsigned int rest = k;
+            for (unsigned int d = 0; d < dim; ++d, rest /= m)
+              x[d] = lower_corner[d] + (rest % m + 0.5) / m *
+                                         (upper_corner[d] - lower_corner[d]);
+            inside += static_refinement_region.value(x) > 0.5;
+          }
+        const double share = double(inside) / Utilities::pow(m, dim);
+        n_cells *= 1 - share + share * std::pow(2., dim * double(
+                                                       static_refinement_levels));
+      }
+    const double needed = n_cells * bytes_per_cell;
+
+    // The memory of the nodes the ranks run on: this node's times the
+    // number of nodes, counted as ranks over ranks on this node.
+    MPI_Comm node;
+    MPI_Comm_split_type(
+      communicator, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+    const double ranks_here = Utilities::MPI::n_mpi_processes(node);
+    MPI_Comm_free(&node);
+    const double node_memory = double(sysconf(_SC_PHYS_PAGES)) *
+                               double(sysconf(_SC_PAGE_SIZE));
+    const double available =
+      Utilities::MPI::min(node_memory / ranks_here, communicator) *
+      Utilities::MPI::n_mpi_processes(communicator);
+    if (needed > available)
+      {
+        std::string counts;
+        for (unsigned int d = 0; d < dim; ++d)
+          counts += (d ? " x " : "") + std::to_string(n_cells_per_direction[d]);
+        throw InputError(
+          "Grid/Cell size = " + number_text(cell_size) + " makes a grid of " +
+          counts +
+          (static_refinement_levels > 0 ?
+             " cells and Grid/Static refinement/Levels = " +
+               std::to_string(static_refinement_levels) + " about " :
+             std::string(" = ")) +
+          number_text(n_cells) + " cells, which would need about " +
+          number_text(needed / 1e9) +
+          " GB; the " +
+          std::to_string(Utilities::MPI::n_mpi_processes(communicator)) +
+          " rank(s) have about " + number_text(available / 1e9) +
+          " GB of memory. Use a larger Cell size, a smaller box (Grid/Lower "
+          "corner, Grid/Upper corner)" +
+          (static_refinement_levels > 0 ? std::string(" or fewer levels") :
+                                          std::string()) +
+          ".");
+      }
   }
 
   template <int dim>
@@ -301,22 +383,31 @@ namespace impm
           return false;
       return true;
     };
+    const auto in_static_region = [&](const auto &cell) {
+      const double inside = static_refinement_region.value(cell->center());
+      require_finite_value("Grid/Static refinement/Region",
+                           static_refinement_expression,
+                           cell->center(),
+                           inside);
+      return inside > 0.5;
+    };
     for (unsigned int pass = 0; pass < base_level + static_refinement_levels;
          ++pass)
       {
         bool any = false;
-        for (const auto &cell : triangulation->active_cell_iterators())
-          if (cell->is_locally_owned() &&
-              (refinement_level(cell) < 0 ?
-                 touches_box(cell) :
-                 refinement_level(cell) <
-                     static_cast<int>(static_refinement_levels) &&
-                   !is_solid(cell) &&
-                   static_refinement_region.value(cell->center()) > 0.5))
-            {
-              cell->set_refine_flag();
-              any = true;
-            }
+        collective_check<InputError>(communicator, [&]() {
+          for (const auto &cell : triangulation->active_cell_iterators())
+            if (cell->is_locally_owned() &&
+                (refinement_level(cell) < 0 ?
+                   touches_box(cell) :
+                   refinement_level(cell) <
+                       static_cast<int>(static_refinement_levels) &&
+                     !is_solid(cell) && in_static_region(cell)))
+              {
+                cell->set_refine_flag();
+                any = true;
+              }
+        });
         if (Utilities::MPI::logical_or(any, communicator) == false)
           break;
         triangulation->execute_coarsening_and_refinement();

@@ -4,7 +4,9 @@
 #include <deal.II/grid/grid_tools.h>
 #include <deal.II/grid/grid_tools_cache.h>
 
+#include <impm/core/collective_check.h>
 #include <impm/core/exceptions.h>
+#include <impm/core/parameter_tools.h>
 #include <impm/particles/material_points.h>
 
 #include <algorithm>
@@ -70,11 +72,11 @@ namespace impm
     if (!particle_file.empty() && particle_file[0] != '/')
       particle_file = input_directory + "/" + particle_file;
     prm.enter_subsection("Region");
-    region_expression = prm.get("Function expression");
-    region.parse_parameters(prm);
+    region_expression = parse_function(region, prm, "Material points/Region");
     prm.leave_subsection();
     prm.enter_subsection("Initial velocity");
-    initial_velocity.parse_parameters(prm);
+    initial_velocity_expression =
+      parse_function(initial_velocity, prm, "Material points/Initial velocity");
     prm.leave_subsection();
     prm.leave_subsection();
   }
@@ -92,6 +94,10 @@ namespace impm
     for (unsigned int d = 0; d < dim; ++d)
       {
         properties[Props::velocity + d] = initial_velocity.value(position, d);
+        require_finite_value("Material points/Initial velocity",
+                             initial_velocity_expression,
+                             position,
+                             properties[Props::velocity + d]);
         properties[Props::initial_position + d] = position[d];
       }
   }
@@ -161,38 +167,47 @@ namespace impm
     std::vector<
       std::pair<typename Triangulation<dim>::active_cell_iterator, Point<dim>>>
       seeds;
-    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
-      if (cell->is_locally_owned() && !grid.is_solid(cell))
-        for (unsigned int k = 0; k < n_per_cell; ++k)
-          {
-            Point<dim>   reference;
-            unsigned int rest = k;
-            for (unsigned int d = 0; d < dim; ++d, rest /= n)
-              reference[d] = (rest % n + 0.5) / n;
-            const Point<dim> position =
-              grid.mapping.transform_unit_to_real_cell(cell, reference);
-            if (region.value(position) > 0.5)
-              seeds.emplace_back(cell, reference);
-          }
+    collective_check<InputError>(grid.communicator, [&]() {
+      for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+        if (cell->is_locally_owned() && !grid.is_solid(cell))
+          for (unsigned int k = 0; k < n_per_cell; ++k)
+            {
+              Point<dim>   reference;
+              unsigned int rest = k;
+              for (unsigned int d = 0; d < dim; ++d, rest /= n)
+                reference[d] = (rest % n + 0.5) / n;
+              const Point<dim> position =
+                grid.mapping.transform_unit_to_real_cell(cell, reference);
+              const double inside = region.value(position);
+              require_finite_value("Material points/Region",
+                                   region_expression,
+                                   position,
+                                   inside);
+              if (inside > 0.5)
+                seeds.emplace_back(cell, reference);
+            }
+    });
 
     unsigned long long offset =
       points_on_lower_ranks(seeds.size(), grid.communicator);
 
     std::vector<double> properties(Props::n_properties);
-    for (const auto &[cell, reference] : seeds)
-      {
-        const Point<dim> position =
-          grid.mapping.transform_unit_to_real_cell(cell, reference);
-        set_initial_properties(make_array_view(properties),
-                               position,
-                               density * cell->measure() / n_per_cell,
-                               density);
-        handler.insert_particle(position,
-                                reference,
-                                offset++,
-                                cell,
-                                make_array_view(properties));
-      }
+    collective_check<InputError>(grid.communicator, [&]() {
+      for (const auto &[cell, reference] : seeds)
+        {
+          const Point<dim> position =
+            grid.mapping.transform_unit_to_real_cell(cell, reference);
+          set_initial_properties(make_array_view(properties),
+                                 position,
+                                 density * cell->measure() / n_per_cell,
+                                 density);
+          handler.insert_particle(position,
+                                  reference,
+                                  offset++,
+                                  cell,
+                                  make_array_view(properties));
+        }
+    });
   }
 
   template <int dim>
@@ -205,7 +220,15 @@ namespace impm
       throw InputError("Material points/Particle file = " + particle_file +
                        " cannot be read.");
     std::string line;
-    std::getline(in, line);
+    // A file written on Windows ends its lines with CR LF.
+    const auto read_line = [&in, &line]() {
+      if (!std::getline(in, line))
+        return false;
+      if (!line.empty() && line.back() == '\r')
+        line.pop_back();
+      return true;
+    };
+    read_line();
     const std::vector<std::string> header  = Utilities::split_string_list(line);
     static const char             *names[] = {"x", "y", "z"};
     bool                           header_ok = header.size() == dim;
@@ -218,15 +241,17 @@ namespace impm
         (dim == 1 ? "x" : (dim == 2 ? "x,y" : "x,y,z")) + ".");
     std::vector<Point<dim>> points;
     unsigned int            line_number = 1;
-    while (std::getline(in, line))
+    while (read_line())
       {
         ++line_number;
-        if (Utilities::trim(line).empty())
+        const std::string row = Utilities::trim(line);
+        if (row.empty())
           continue;
+        // split_string_list drops a last empty field: "1,2," would pass.
         const std::vector<std::string> fields =
-          Utilities::split_string_list(line);
+          Utilities::split_string_list(row);
         Point<dim> p;
-        bool       ok = fields.size() == dim;
+        bool       ok = fields.size() == dim && row.back() != ',';
         for (unsigned int d = 0; ok && d < dim; ++d)
           {
             std::istringstream value(fields[d]);
@@ -249,24 +274,27 @@ namespace impm
     const auto &indices   = std::get<2>(locations);
 
     std::vector<double> properties(Props::n_properties);
-    for (unsigned int c = 0; c < cells.size(); ++c)
-      if (cells[c]->is_locally_owned())
-        {
-          const double mass = density * cells[c]->measure() / indices[c].size();
-          for (unsigned int q = 0; q < indices[c].size(); ++q)
-            {
-              const Point<dim> &position = points[indices[c][q]];
-              set_initial_properties(make_array_view(properties),
-                                     position,
-                                     mass,
-                                     density);
-              handler.insert_particle(position,
-                                      qpoints[c][q],
-                                      indices[c][q],
-                                      cells[c],
-                                      make_array_view(properties));
-            }
-        }
+    collective_check<InputError>(grid.communicator, [&]() {
+      for (unsigned int c = 0; c < cells.size(); ++c)
+        if (cells[c]->is_locally_owned())
+          {
+            const double mass =
+              density * cells[c]->measure() / indices[c].size();
+            for (unsigned int q = 0; q < indices[c].size(); ++q)
+              {
+                const Point<dim> &position = points[indices[c][q]];
+                set_initial_properties(make_array_view(properties),
+                                       position,
+                                       mass,
+                                       density);
+                handler.insert_particle(position,
+                                        qpoints[c][q],
+                                        indices[c][q],
+                                        cells[c],
+                                        make_array_view(properties));
+              }
+          }
+    });
   }
 
   template <int dim>

@@ -1,6 +1,8 @@
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parsed_function.h>
 
+#include <impm/core/collective_check.h>
+#include <impm/core/parameter_tools.h>
 #include <impm/particles/particle_properties.h>
 #include <impm/postprocess/interface.h>
 
@@ -31,11 +33,14 @@ namespace impm
     {
       return {"error_norm"};
     }
+    void
+    initialize(const SimulationState<dim> &state) override;
     std::vector<double>
     values(const SimulationState<dim> &state) const override;
 
   private:
     mutable Functions::ParsedFunction<dim> exact_displacement;
+    std::string                            expression;
   };
 
   template <int dim>
@@ -55,9 +60,37 @@ namespace impm
   {
     prm.enter_subsection("Error norm");
     prm.enter_subsection("Exact displacement");
-    exact_displacement.parse_parameters(prm);
+    expression = parse_function(exact_displacement,
+                                prm,
+                                "Postprocess/Error norm/Exact displacement");
     prm.leave_subsection();
     prm.leave_subsection();
+  }
+
+  template <int dim>
+  void
+  ErrorNormPostprocessor<dim>::initialize(const SimulationState<dim> &state)
+  {
+    // A u* that is not a number at a point's initial position is bad
+    // input; one that becomes so later makes error_norm nan.
+    using Props = ParticleProperties<dim>;
+    exact_displacement.set_time(state.time);
+    Vector<double> exact(dim);
+    collective_check<InputError>(state.grid.communicator, [&]() {
+      for (const auto &particle : state.points.handler)
+        {
+          Point<dim> initial;
+          for (unsigned int d = 0; d < dim; ++d)
+            initial[d] =
+              particle.get_properties()[Props::initial_position + d];
+          exact_displacement.vector_value(initial, exact);
+          for (unsigned int d = 0; d < dim; ++d)
+            require_finite_value("Postprocess/Error norm/Exact displacement",
+                                 expression,
+                                 initial,
+                                 exact[d]);
+        }
+    });
   }
 
   template <int dim>

@@ -3,6 +3,7 @@
 #include <impm/postprocess/interface.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace impm
@@ -63,12 +64,16 @@ namespace impm
     for (const auto &particle : state.points.handler)
       if (particle.get_location()[dim > 1 ? 1 : 0] - bottom < h)
         front = std::max(front, particle.get_location()[0]);
-    return {Utilities::MPI::max(front, state.grid.communicator)};
+    front = Utilities::MPI::max(front, state.grid.communicator);
+    // No point near the bottom: there is no front (doc/output.md).
+    return {std::isfinite(front) ? front :
+                                   std::numeric_limits<double>::quiet_NaN()};
   }
 
   IMPM_REGISTER_POSTPROCESSOR(
     FrontPositionPostprocessor,
     "front position",
     "front_position: the largest x of the material points within Front "
-    "position/Height of the bottom (seed 1 section 7.1).")
+    "position/Height of the bottom (seed 1 section 7.1); nan while no point "
+    "is that low.")
 } // namespace impm

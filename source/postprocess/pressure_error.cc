@@ -1,11 +1,14 @@
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parsed_function.h>
 
+#include <impm/core/collective_check.h>
+#include <impm/core/parameter_tools.h>
 #include <impm/postprocess/interface.h>
 #include <impm/postprocess/postprocess_tools.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace impm
 {
@@ -33,6 +36,7 @@ namespace impm
 
   private:
     mutable Functions::ParsedFunction<dim> exact_pressure;
+    std::string                            expression;
   };
 
   template <int dim>
@@ -52,7 +56,9 @@ namespace impm
   {
     prm.enter_subsection("Pressure error");
     prm.enter_subsection("Exact pressure");
-    exact_pressure.parse_parameters(prm);
+    expression = parse_function(exact_pressure,
+                                prm,
+                                "Postprocess/Pressure error/Exact pressure");
     prm.leave_subsection();
     prm.leave_subsection();
   }
@@ -62,6 +68,16 @@ namespace impm
   PressureErrorPostprocessor<dim>::initialize(const SimulationState<dim> &s)
   {
     postprocess_tools::require_cell_fields(s, "pressure error");
+    // A p* that is not a number anywhere in the box is bad input; one that
+    // becomes so later makes pressure_error nan (values()).
+    exact_pressure.set_time(s.time);
+    collective_check<InputError>(s.grid.communicator, [&]() {
+      for (const unsigned int c : s.cells->owned_cells)
+        require_finite_value("Postprocess/Pressure error/Exact pressure",
+                             expression,
+                             s.cells->centres[c],
+                             exact_pressure.value(s.cells->centres[c]));
+    });
   }
 
   template <int dim>
@@ -72,16 +88,20 @@ namespace impm
     exact_pressure.set_time(state.time);
     const auto &table = *state.cells;
     double      error = 0;
+    bool        undefined = false; // p* not finite in a fluid cell
     for (const unsigned int c : table.owned_cells)
       {
         if (!state.level_set->interior_fluid(table, c))
           continue;
         const double exact = exact_pressure.value(table.centres[c]);
+        undefined = undefined || !std::isfinite(exact);
         if (exact != 0)
           error = std::max(error,
                            std::abs((*state.pressure)[c] - exact) /
                              std::abs(exact));
       }
+    if (Utilities::MPI::logical_or(undefined, state.grid.communicator))
+      return {std::numeric_limits<double>::quiet_NaN()};
     return {Utilities::MPI::max(error, state.grid.communicator)};
   }
 

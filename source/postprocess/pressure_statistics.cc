@@ -5,6 +5,7 @@
 #include <impm/postprocess/postprocess_tools.h>
 
 #include <cmath>
+#include <limits>
 
 namespace impm
 {
@@ -79,22 +80,26 @@ namespace impm
   PressureStatisticsPostprocessor<dim>::values(
     const SimulationState<dim> &state) const
   {
-    double sum = 0, sum2 = 0, n = 0; // seed 1 eq. 56
+    // Seed 1 eq. 56, summed in units of p_ref: a p_ref near the largest
+    // double squares to no overflow.
+    double sum = 0, sum2 = 0, n = 0;
     for (const unsigned int c : state.cells->owned_cells)
       if (state.level_set->type[c] == CellType::fluid)
         {
           const double p = (*state.pressure)[c];
-          sum += p;
-          sum2 += (p - reference) * (p - reference);
+          sum += p / reference;
+          sum2 += Utilities::fixed_power<2>((p - reference) / reference);
           ++n;
         }
     const MPI_Comm comm = state.grid.communicator;
     sum                 = Utilities::MPI::sum(sum, comm);
     sum2                = Utilities::MPI::sum(sum2, comm);
     n                   = Utilities::MPI::sum(n, comm);
+    // No fluid cell: both are undefined (doc/output.md).
     if (n == 0)
-      return {0., 0.};
-    return {sum / n / reference, std::sqrt(sum2 / n) / std::abs(reference)};
+      return {std::numeric_limits<double>::quiet_NaN(),
+              std::numeric_limits<double>::quiet_NaN()};
+    return {sum / n, std::sqrt(sum2 / n)};
   }
 
   IMPM_REGISTER_POSTPROCESSOR(

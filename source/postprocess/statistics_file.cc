@@ -5,7 +5,9 @@
 #include <impm/core/file_tools.h>
 #include <impm/postprocess/statistics_file.h>
 
+#include <cmath>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 namespace impm
@@ -18,11 +20,25 @@ namespace impm
       , communicator(comm)
   {}
 
-  void
+  std::vector<std::string>
   StatisticsFile::add_row(const std::vector<double> &values)
   {
+    // An undefined value is nan, never an infinity (doc/output.md).
+    std::vector<std::string> undefined;
     table.push_back(values);
+    for (unsigned int c = 0; c < values.size(); ++c)
+      if (!std::isfinite(values[c]))
+        {
+          table.back()[c] = std::numeric_limits<double>::quiet_NaN();
+          if (reported_undefined.insert(c).second)
+            undefined.push_back(column_names[c]);
+        }
+      // A subnormal number (below 2.2e-308) is 0 to every purpose here,
+      // and strtod reports it as a range error.
+      else if (std::fpclassify(values[c]) == FP_SUBNORMAL)
+        table.back()[c] = 0;
     write();
+    return undefined;
   }
 
   void

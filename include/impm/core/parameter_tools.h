@@ -1,12 +1,16 @@
 #pragma once
 
 #include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/parsed_function.h>
 #include <deal.II/base/point.h>
 #include <deal.II/base/tensor.h>
 #include <deal.II/base/utilities.h>
 
 #include <impm/core/exceptions.h>
 
+#include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -26,8 +30,24 @@ namespace impm
                        " needs " + std::to_string(dim) + ".");
     dealii::Point<dim> p;
     for (unsigned int d = 0; d < dim; ++d)
-      p[d] = values[d];
+      {
+        if (!std::isfinite(values[d]))
+          throw InputError(name + " = " + prm.get(name) +
+                           " is not allowed: its components must be finite.");
+        p[d] = values[d];
+      }
     return p;
+  }
+
+  /// A number for a message: six significant digits, nan or inf by name.
+  inline std::string
+  number_text(const double value)
+  {
+    if (std::isnan(value))
+      return "nan";
+    std::ostringstream out;
+    out << std::setprecision(6) << value;
+    return out.str();
   }
 
   inline void
@@ -37,6 +57,35 @@ namespace impm
       throw InputError(name + " = " + dealii::Utilities::to_string(value) +
                        " is not allowed: it must be > 0.");
   }
+
+  /**
+   * Parses @p function from the subsection of @p prm entered now
+   * (ParsedFunction::parse_parameters) and evaluates it once at the origin,
+   * where muParser compiles the expression. A bad expression, a wrong
+   * number of components or a malformed constant is then an InputError
+   * that names @p path (the function's subsection, "Material points/Region")
+   * and muParser's reason, at set-up rather than in the first step; the
+   * lines deal.II writes to std::cerr about it are caught here. Returns the
+   * expression, for the messages of require_finite_value().
+   */
+  template <int dim>
+  std::string
+  parse_function(dealii::Functions::ParsedFunction<dim> &function,
+                 dealii::ParameterHandler               &prm,
+                 const std::string                      &path);
+
+  /**
+   * Throws InputError when @p value, the function of @p path (with
+   * @p expression) at @p point, is not finite: a function of the input
+   * that is NaN or infinite where it is used would otherwise be read as a
+   * number (a comparison with NaN is false).
+   */
+  template <int dim>
+  void
+  require_finite_value(const std::string        &path,
+                       const std::string        &expression,
+                       const dealii::Point<dim> &point,
+                       const double              value);
 
   /**
    * A ParameterHandler error (deal.II exception) as a one-paragraph message,

@@ -19,6 +19,9 @@ namespace impm
   public:
     TimeControl(const double end_time, const double output_interval);
 
+    /// More steps than a run can take (days at a microsecond per step).
+    static constexpr double max_steps = 1e9;
+
     /// Whether End time is reached (to a relative 1e-12).
     bool
     finished() const
@@ -29,7 +32,8 @@ namespace impm
     /**
      * The step to take for a stable step @p size: cut to End time. Throws
      * RunFailure when it is not positive, finite and large enough to
-     * advance the time.
+     * advance the time, or when End time is more than max_steps such steps
+     * away.
      */
     double
     choose_time_step(const double size);

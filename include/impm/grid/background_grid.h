@@ -174,6 +174,14 @@ namespace impm
     void
     choose_forest();
 
+    /// Throws InputError when the box's cells would not fit into the
+    /// ranks' memory (before anything is allocated).
+    void
+    require_memory_for_cells() const;
+
+    /// A cell count per direction that p4est's and deal.II's indices hold.
+    static constexpr double max_cells_per_direction = 1 << 30;
+
   public:
     /// The box and its coarse cells, by name (doc/checkpoint.md);
     /// check_saved() throws InputError when @p state was written on another
@@ -198,6 +206,7 @@ namespace impm
     std::array<BoundaryType, 2 * dim> boundary_types;
     unsigned int                      static_refinement_levels = 0;
     Functions::ParsedFunction<dim>    static_refinement_region;
+    std::string                       static_refinement_expression;
     MappingCartesian<dim>             mapping;
     FESystem<dim>                     fe;
     DoFHandler<dim>                   dof_handler;

@@ -178,6 +178,7 @@ namespace impm
                            const double      density) const;
 
     std::string        region_expression;
+    std::string        initial_velocity_expression;
     unsigned long long n_removed_total = 0;
     /// Points moved to another cell (all ranks) since the memory was last
     /// compacted.

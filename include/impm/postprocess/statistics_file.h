@@ -4,6 +4,7 @@
 
 #include <impm/checkpoint/saved_state.h>
 
+#include <set>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,12 @@ namespace impm
     StatisticsFile(const std::string              &path,
                    const std::vector<std::string> &columns,
                    MPI_Comm                        comm);
-    void
+    /**
+     * Appends a row and rewrites the file. A value that is not finite is
+     * written as nan; returns the columns that are so for the first time
+     * in this run, for the run to say so.
+     */
+    std::vector<std::string>
     add_row(const std::vector<double> &values);
     const std::vector<std::string> &
     columns() const
@@ -58,5 +64,6 @@ namespace impm
     std::vector<std::string>         column_names;
     std::vector<std::vector<double>> table;
     MPI_Comm                         communicator;
+    std::set<unsigned int>           reported_undefined;
   };
 } // namespace impm

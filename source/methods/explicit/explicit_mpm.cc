@@ -438,8 +438,10 @@ namespace impm
           break;
         }
     message << ") after a step of dt = " << dt
-            << ": the step is unstable; lower the CFL number or use Scheme "
-               "= MUSL.";
+            << ": the step is unstable; lower the CFL number, use Scheme "
+               "= MUSL, or, where a node has a small mass (a lone point, a "
+               "point near a node), Time stepping/Critical time step "
+               "formula = two cell (doc/critical_time_step.md).";
     throw RunFailure(message.str());
   }
 
