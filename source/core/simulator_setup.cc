@@ -286,7 +286,7 @@ namespace impm
                              static_cast<unsigned int>(s.get("n_cell_fields")));
     time_control->load(s);
     stepping_wall_time  = s.get("stepping_wall_time");
-    particle_steps      = static_cast<unsigned long long>(s.get("particle_steps"));
+    particle_steps      = s.get_count("particle_steps");
     time_step_wall_time = s.get("time_step_wall_time");
     method->load(s);
     if (!fields.empty())

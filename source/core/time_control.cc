@@ -121,18 +121,27 @@ namespace impm
   void
   TimeControl::load(const SavedState &state)
   {
-    time = state.get("time");
-    const double saved_step = state.get("step");
-    if (!(time >= 0) || !(saved_step >= 0) || saved_step != std::floor(saved_step))
-      throw InputError("the checkpoint " + state.source() +
-                       ": entries <time> = " + dealii::Utilities::to_string(time) +
-                       " and <step> = " + dealii::Utilities::to_string(saved_step) +
-                       " must be >= 0, the step a whole number.");
-    step        = static_cast<unsigned long long>(saved_step);
-    dt          = state.get("dt");
-    next_output = state.get("next_output");
+    // The getters check that each value is finite and in range and name
+    // the entry (doc/checkpoint.md, "What resume checks").
+    time = state.get_at_least("time", 0.);
+    // A time beyond End time would stop at once, and one far beyond it
+    // (1e300) never leaves the output schedule's additions.
+    if (time > end_time + tolerance)
+      {
+        std::ostringstream message;
+        message << "the checkpoint " << state.source() << " is at t = " << time
+                << " s, beyond this run's End time = " << end_time
+                << " s: resume with a larger End time.";
+        throw InputError(message.str());
+      }
+    step        = state.get_count("step");
+    dt          = state.get_at_least("dt", 0.);
+    next_output = state.get_at_least("next_output", 0.);
     // smallest_dt is infinite before the first full step.
     smallest_dt = state.get_vector("smallest_dt").at(0);
-    largest_dt  = state.get("largest_dt");
+    if (!(smallest_dt >= 0))
+      throw InputError("the checkpoint " + state.source() +
+                       ": entry <smallest_dt> is negative or not a number.");
+    largest_dt = state.get_at_least("largest_dt", 0.);
   }
 } // namespace impm

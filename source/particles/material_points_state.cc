@@ -24,10 +24,8 @@ namespace impm
       throw InputError("the checkpoint " + state.source() +
                        " stores another set of particle properties (written "
                        "by another version of impm).");
-    n_removed_total =
-      static_cast<unsigned long long>(state.get("n_removed"));
-    moved_since_compaction =
-      static_cast<unsigned long long>(state.get("moved_since_compaction"));
+    n_removed_total        = state.get_count("n_removed");
+    moved_since_compaction = state.get_count("moved_since_compaction");
   }
 
   template <int dim>

@@ -55,7 +55,22 @@ namespace impm
     /// when it is missing, has another count or is not finite.
     double
     get(const std::string &name) const;
-    /// The values of @p name; InputError when missing.
+    /// get(), and at least @p lower (a time, a step size): InputError
+    /// naming the folder and the entry otherwise.
+    double
+    get_at_least(const std::string &name, const double lower) const;
+    /// A count (a step, a number of points or solves): a whole number >= 0
+    /// that a double holds exactly (below 2^53) and that fits @p largest;
+    /// InputError naming the folder and the entry otherwise. Without it, a
+    /// value of -5 or 1e300 cast to an unsigned type wraps round or is
+    /// undefined (doc/checkpoint.md, "What resume checks").
+    unsigned long long
+    get_count(const std::string &name,
+              const unsigned long long largest =
+                (1ULL << 53)) const;
+    /// The values of @p name, unchecked (they may hold infinities and NaN
+    /// on purpose: the smallest step before the first one, a statistics
+    /// column of a failed run); InputError when missing.
     const std::vector<double> &
     get_vector(const std::string &name) const;
     /// The text of @p name; InputError when missing.

@@ -3,6 +3,7 @@
 #include <impm/core/exceptions.h>
 #include <impm/methods/impm/incompressible.h>
 
+#include <cmath>
 #include <iomanip>
 
 namespace impm
@@ -207,7 +208,16 @@ namespace impm
       const auto &counts = state.get_vector("limit_counts");
       for (unsigned int i = 0; i < limit_counts.size() && i < counts.size();
            ++i)
-        limit_counts[i] = static_cast<unsigned long long>(counts[i]);
+        {
+          // A count, as SavedState::get_count() checks one.
+          if (!(counts[i] >= 0) || counts[i] != std::floor(counts[i]) ||
+              !(counts[i] <= 9007199254740992.))
+            throw InputError("the checkpoint " + state.source() +
+                             ": entry <limit_counts> holds " +
+                             Utilities::to_string(counts[i]) +
+                             ", not a count.");
+          limit_counts[i] = static_cast<unsigned long long>(counts[i]);
+        }
     }
 
     template <int dim>

@@ -350,10 +350,12 @@ namespace impm
     divergence_ratio_max  = state.get("divergence_ratio_max");
     divergence_ratio_sum  = state.get("divergence_ratio_sum");
     last_divergence_ratio = state.get("last_divergence_ratio");
-    n_divergence_ratios   = state.get("n_divergence_ratios");
-    n_shortened_steps     = state.get("n_shortened_steps");
-    surface_initialized   = state.get("surface_initialized") != 0;
-    n_advections          = state.get("n_advections");
+    // Counts: whole, >= 0 and within an unsigned int (doc/checkpoint.md).
+    const unsigned int most = std::numeric_limits<unsigned int>::max();
+    n_divergence_ratios = state.get_count("n_divergence_ratios", most);
+    n_shortened_steps   = state.get_count("n_shortened_steps", most);
+    surface_initialized = state.get_count("surface_initialized", 1) != 0;
+    n_advections        = state.get_count("n_advections", most);
     level_set_time        = state.get("level_set_time");
     pressure_time         = state.get("pressure_time");
     transfer_time         = state.get("transfer_time");

@@ -10,6 +10,7 @@
 #include <impm/methods/impm/pressure_poisson_problem.h>
 
 #include <algorithm>
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -518,13 +519,14 @@ namespace impm
     assembly_time     = state.get("pressure_assembly_time");
     setup_time        = state.get("pressure_setup_time");
     cg_time           = state.get("pressure_cg_time");
-    total_iterations  = state.get("pressure_total_iterations");
-    total_fluid_cells = state.get("pressure_total_fluid_cells");
-    n_solves          = state.get("pressure_n_solves");
-    n_setups          = state.get("pressure_n_setups");
-    n_supersets       = state.get("pressure_n_supersets");
-    n_recomputes      = state.get("pressure_n_recomputes");
-    last_iterations   = state.get("pressure_last_iterations");
+    const unsigned int most = std::numeric_limits<unsigned int>::max();
+    total_iterations  = state.get_count("pressure_total_iterations");
+    total_fluid_cells = state.get_count("pressure_total_fluid_cells");
+    n_solves          = state.get_count("pressure_n_solves", most);
+    n_setups          = state.get_count("pressure_n_setups", most);
+    n_supersets       = state.get_count("pressure_n_supersets", most);
+    n_recomputes      = state.get_count("pressure_n_recomputes", most);
+    last_iterations   = state.get_count("pressure_last_iterations", most);
   }
 
   template <int dim>
