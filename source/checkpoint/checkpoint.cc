@@ -10,18 +10,24 @@
 
 #include <boost/archive/text_iarchive.hpp>
 #include <boost/archive/text_oarchive.hpp>
+#include <zlib.h>
+
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 namespace impm
 {
   namespace
   {
-    const char *const format_tag = "impm-checkpoint 2";
+    // 3: with manifest.txt (the sizes and checksums of the files).
+    const char *const format_tag = "impm-checkpoint 3";
 
     /// The names of the checkpoint folders, newest first.
     const char *const folders[] = {"checkpoint", "checkpoint.prev"};
@@ -49,22 +55,247 @@ namespace impm
         throw E(error);
     }
 
-    /// A complete checkpoint folder: the state file ends with "end" and the
-    /// forest is there.
+    /// The list of the files of a checkpoint with their sizes and
+    /// checksums, written last (doc/checkpoint.md, "Integrity").
+    const char *const manifest_name = "manifest.txt";
+
+    /// The files every checkpoint has (the data files of the forest exist
+    /// only when data is attached; the manifest lists them then).
+    const char *const required_files[] = {"state.txt",
+                                          "triangulation",
+                                          "triangulation.info"};
+
+    /// A manifest larger than this is not one (a checkpoint has a handful
+    /// of files): it is not read into memory.
+    constexpr std::uintmax_t largest_manifest = 1 << 16;
+
+    struct FileSum
+    {
+      std::uintmax_t size = 0;
+      unsigned long  crc  = 0;
+    };
+
+    /// The size and CRC-32 (zlib) of the file @p path; false when it
+    /// cannot be read. CRC-32 detects every burst error up to 32 bits and
+    /// a random change with probability 1 - 2^-32, at about 1 GB/s: a
+    /// checkpoint of 3 MB is checked in a few ms.
     bool
-    is_complete(const std::string &folder)
+    sum_file(const std::string &path, FileSum &sum)
+    {
+      std::ifstream in(path, std::ios::binary);
+      if (!in)
+        return false;
+      std::vector<char> buffer(1 << 20);
+      uLong             crc  = crc32(0L, Z_NULL, 0);
+      std::uintmax_t    size = 0;
+      while (in)
+        {
+          in.read(buffer.data(), buffer.size());
+          const std::streamsize n = in.gcount();
+          if (n > 0)
+            {
+              crc = crc32(crc,
+                          reinterpret_cast<const Bytef *>(buffer.data()),
+                          static_cast<uInt>(n));
+              size += n;
+            }
+        }
+      if (in.bad())
+        return false;
+      sum = {size, crc};
+      return true;
+    }
+
+    unsigned long
+    crc_of(const std::string &text)
+    {
+      return crc32(crc32(0L, Z_NULL, 0),
+                   reinterpret_cast<const Bytef *>(text.data()),
+                   static_cast<uInt>(text.size()));
+    }
+
+    std::string
+    hex(const unsigned long crc)
+    {
+      char buffer[16];
+      std::snprintf(buffer, sizeof(buffer), "%08lx", crc & 0xffffffffUL);
+      return buffer;
+    }
+
+    /// The manifest of the files in @p folder: the format tag, one line
+    /// `name size crc32` per file (sorted), and `end crc32` of the text
+    /// before it, so that a manifest that lost lines is detected too.
+    std::string
+    make_manifest(const std::string &folder)
     {
       namespace fs = std::filesystem;
-      if (!fs::is_regular_file(folder + "/triangulation") ||
-          !fs::is_regular_file(folder + "/triangulation.info"))
-        return false;
-      std::ifstream in(folder + "/state.txt");
-      std::string   line, last;
-      if (!std::getline(in, line) || line != format_tag)
-        return false;
-      while (std::getline(in, line))
-        last = line;
-      return last == "end";
+      std::vector<std::string> names;
+      for (const auto &entry : fs::directory_iterator(folder))
+        if (entry.is_regular_file() &&
+            entry.path().filename().string() != manifest_name)
+          names.push_back(entry.path().filename().string());
+      std::sort(names.begin(), names.end());
+      std::string text = std::string(format_tag) + "\n";
+      for (const auto &name : names)
+        {
+          FileSum sum;
+          if (!sum_file(folder + "/" + name, sum))
+            throw OutputError("the checkpoint file " + folder + "/" + name +
+                              " cannot be read back for its checksum.");
+          text += name + " " + std::to_string(sum.size) + " " +
+                  hex(sum.crc) + "\n";
+        }
+      return text + "end " + hex(crc_of(text)) + "\n";
+    }
+
+    /**
+     * Why the checkpoint @p folder cannot be resumed, "" if it can: every
+     * file its manifest lists is there with the listed size and checksum.
+     * Only raw bytes are read (and the first line of state.txt, for the
+     * message about an old format), so that no library (p4est, boost,
+     * deal.II) sees a damaged file: p4est aborts or hangs on one, the
+     * particle unpacking crashes (doc/checkpoint.md, "Integrity").
+     */
+    std::string
+    check_folder(const std::string &folder)
+    {
+      namespace fs = std::filesystem;
+      const std::string manifest = folder + "/" + manifest_name;
+      std::error_code   error;
+      if (!fs::is_regular_file(manifest, error))
+        {
+          // A checkpoint of an older impm has no manifest; its state.txt
+          // starts with its format tag.
+          std::ifstream state(folder + "/state.txt");
+          std::string   tag;
+          if (std::getline(state, tag) &&
+              tag.rfind("impm-checkpoint ", 0) == 0 && tag != format_tag)
+            return "it was written by an older version of impm (state.txt "
+                   "has the format <" +
+                   tag.substr(0, 40) + ">, this version reads <" +
+                   format_tag + "> with a " + manifest_name +
+                   "), which this version cannot resume";
+          return "the file " + std::string(manifest_name) +
+                 " is missing (the checkpoint is incomplete)";
+        }
+      const std::uintmax_t manifest_size = fs::file_size(manifest, error);
+      if (error || manifest_size > largest_manifest)
+        return "the file " + std::string(manifest_name) +
+               " is not a manifest (" + std::to_string(manifest_size) +
+               " bytes)";
+      std::string text;
+      {
+        std::ifstream     in(manifest, std::ios::binary);
+        std::stringstream buffer;
+        buffer << in.rdbuf();
+        text = buffer.str();
+      }
+      // The last line, `end crc32`, covers the text before it.
+      const auto damaged_manifest = [&](const std::string &what) {
+        return "the file " + std::string(manifest_name) + " is damaged (" +
+               what + ")";
+      };
+      if (text.size() < 2 || text.back() != '\n')
+        return damaged_manifest("it is empty or truncated");
+      const auto last_start = text.rfind('\n', text.size() - 2);
+      const std::string body =
+        last_start == std::string::npos ? "" : text.substr(0, last_start + 1);
+      const std::string last =
+        text.substr(body.size(), text.size() - body.size() - 1);
+      if (last.rfind("end ", 0) != 0)
+        return damaged_manifest("it is truncated: its last line is not "
+                                "<end checksum>");
+      if (last.substr(4) != hex(crc_of(body)))
+        return damaged_manifest("its own checksum differs: it was altered");
+
+      std::istringstream lines(body);
+      std::string        line;
+      std::getline(lines, line);
+      if (line != format_tag)
+        return "it was written by another version of impm (format <" +
+               line.substr(0, 40) + ">, this version reads <" + format_tag +
+               ">), which this version cannot resume";
+      std::set<std::string> listed;
+      while (std::getline(lines, line))
+        {
+          std::istringstream fields(line);
+          std::string        name, size_text, crc_text, rest;
+          if (!(fields >> name >> size_text >> crc_text) || (fields >> rest) ||
+              name.find('/') != std::string::npos || name == "." ||
+              name == ".." ||
+              size_text.find_first_not_of("0123456789") != std::string::npos)
+            return damaged_manifest("the line <" + line.substr(0, 60) +
+                                    "> is not <name size checksum>");
+          listed.insert(name);
+          const std::string    path = folder + "/" + name;
+          const std::uintmax_t size = std::stoull(size_text);
+          if (!fs::is_regular_file(path, error))
+            return "the file " + name + " is missing";
+          const std::uintmax_t actual = fs::file_size(path, error);
+          if (error)
+            return "the file " + name + " cannot be read";
+          if (actual != size)
+            return "the file " + name + " has " + std::to_string(actual) +
+                   " bytes, the manifest lists " + std::to_string(size) +
+                   (actual == 0 ? " (it is empty)" : "");
+          FileSum sum;
+          if (!sum_file(path, sum))
+            return "the file " + name + " cannot be read";
+          if (hex(sum.crc) != crc_text)
+            return "the file " + name + " is damaged: its checksum (CRC-32) " +
+                   hex(sum.crc) + " differs from the manifest's " + crc_text;
+        }
+      for (const char *name : required_files)
+        if (listed.count(name) == 0)
+          return damaged_manifest(std::string("it does not list ") + name);
+      return "";
+    }
+
+    /// Runs @p action on every rank (a collective read) and turns an
+    /// exception on any rank into an InputError on all that names
+    /// @p file: a library's message alone ("input stream error",
+    /// "Incompatible version") does not say which file is bad.
+    template <typename F>
+    void
+    guarded_read(MPI_Comm comm, const std::string &file, const F &action)
+    {
+      std::string error;
+      try
+        {
+          action();
+        }
+      catch (const std::exception &e)
+        {
+          error = e.what();
+        }
+      catch (...)
+        {
+          error = "unknown error";
+        }
+      const unsigned int rank = Utilities::MPI::this_mpi_process(comm);
+      const unsigned int n    = Utilities::MPI::n_mpi_processes(comm);
+      const unsigned int first_failed =
+        Utilities::MPI::min(error.empty() ? n : rank, comm);
+      if (first_failed == n)
+        return;
+      error = Utilities::MPI::broadcast(comm, error, first_failed);
+      // deal.II's messages span several lines, with the source location;
+      // their "Additional information" is what says what is wrong.
+      const auto info = error.find("Additional information:");
+      if (info != std::string::npos)
+        error = error.substr(info + 23, error.find("----", info) - info - 23);
+      std::string reason;
+      for (const char c : error)
+        if (!std::isspace(static_cast<unsigned char>(c)))
+          reason += c;
+        else if (!reason.empty() && reason.back() != ' ')
+          reason += ' ';
+      while (!reason.empty() && reason.back() == ' ')
+        reason.pop_back();
+      throw InputError("the checkpoint file " + file +
+                       " is not readable: " + reason.substr(0, 200) +
+                       " (its checksum matched the manifest: was it written "
+                       "by another version of impm or deal.II?)");
     }
   } // namespace
 
@@ -168,11 +399,18 @@ namespace impm
       write_file_atomically(temporary + "/state.txt", [&](std::ostream &out) {
         out << text;
       });
+      // The manifest last: with it the checkpoint is complete. The forest
+      // files are closed (MPI_File_close is collective) when save() returns.
+      const std::string manifest = make_manifest(temporary);
+      write_file_atomically(temporary + "/" + manifest_name,
+                            [&](std::ostream &out) { out << manifest; });
       // Newest to current, the one before to previous; at every moment one
       // complete checkpoint exists.
-      // (An incomplete current one, which a resumed run did not read, is
-      // dropped and the previous one kept.)
-      if (is_complete(current))
+      // (A damaged current one, which a resumed run did not read, is
+      // dropped and the previous one kept. One this run wrote or resumed
+      // from is not read again.)
+      if (n_written > 0 || resumed_from == current ||
+          check_folder(current).empty())
         {
           fs::remove_all(previous);
           fs::rename(current, previous);
@@ -198,26 +436,68 @@ namespace impm
   Checkpoint<dim>::read_state(const std::string &directory,
                               MPI_Comm           comm)
   {
-    std::string folder, text;
+    // Rank 0 checks the folders against their manifests before anything
+    // reads them (doc/checkpoint.md, "Integrity"); the newest intact one
+    // is used, and the others ranks are told which.
+    std::string folder, text, error;
+    skipped.clear();
     if (Utilities::MPI::this_mpi_process(comm) == 0)
-      for (const char *name : folders)
-        if (is_complete(directory + "/" + name))
+      {
+        namespace fs = std::filesystem;
+        std::vector<std::string> problems;
+        for (const char *name : folders)
           {
-            folder = directory + "/" + name;
+            const std::string path = directory + "/" + name;
+            if (!fs::exists(path))
+              continue;
+            const std::string problem = check_folder(path);
+            if (!problem.empty())
+              {
+                problems.push_back(path + ": " + problem);
+                continue;
+              }
+            folder = path;
             std::ifstream     in(folder + "/state.txt");
             std::stringstream buffer;
             buffer << in.rdbuf();
             text = buffer.str();
             break;
           }
-    folder = Utilities::MPI::broadcast(comm, folder, 0);
-    text   = Utilities::MPI::broadcast(comm, text, 0);
-    if (folder.empty())
-      throw InputError(
-        "Checkpoint/Resume = true, but the output directory " + directory +
-        " holds no complete checkpoint (checkpoint/ or checkpoint.prev/ "
-        "with state.txt and triangulation); write one first with "
-        "Checkpoint/Interval > 0 and Resume = false, or set Resume = false.");
+        skipped = problems;
+        if (folder.empty() && problems.empty())
+          error =
+            "Checkpoint/Resume = true, but the output directory " + directory +
+            " holds no complete checkpoint (checkpoint/ or checkpoint.prev/ "
+            "with state.txt and triangulation); write one first with "
+            "Checkpoint/Interval > 0 and Resume = false, or set Resume = "
+            "false.";
+        else if (folder.empty())
+          {
+            error = "Checkpoint/Resume = true, but no checkpoint in the "
+                    "output directory " +
+                    directory + " can be resumed: ";
+            for (unsigned int i = 0; i < problems.size(); ++i)
+              error += (i ? "; " : "") + problems[i];
+            if (problems.size() == 1)
+              error += std::string("; there is no ") +
+                       (problems[0].rfind(directory + "/" + folders[0] + ":",
+                                          0) == 0 ?
+                          folders[1] :
+                          folders[0]) +
+                       "/";
+            error += ". Set Resume = false to start afresh.";
+          }
+        else
+          for (const auto &problem : problems)
+            std::cerr << "impm: warning: the checkpoint " << problem
+                      << "; resuming from the previous one, " << folder
+                      << ", instead." << std::endl;
+      }
+    error = Utilities::MPI::broadcast(comm, error, 0);
+    if (!error.empty())
+      throw InputError(error);
+    folder       = Utilities::MPI::broadcast(comm, folder, 0);
+    text         = Utilities::MPI::broadcast(comm, text, 0);
     resumed_from = folder;
     return SavedState::deserialize(text, folder);
   }
@@ -230,19 +510,34 @@ namespace impm
                                const SavedState    &state,
                                const unsigned int   n_cell_fields)
   {
+    // The caller cast the entry to unsigned int; it is checked here,
+    // before the fields are allocated with it.
+    if (state.get_count("n_cell_fields", 1000) != n_cell_fields)
+      throw InputError("the checkpoint " + state.source() +
+                       ": entry <n_cell_fields> is not readable.");
     // The forest on the coarse box, the points and cell fields with it.
     grid.create_triangulation(/*refine=*/false);
     points.initialize(grid);
     auto *tria = dynamic_cast<parallel::distributed::Triangulation<dim> *>(
       &grid.get_triangulation());
     Assert(tria != nullptr, ExcInternalError());
-    tria->load(resumed_from + "/triangulation");
-    {
-      std::istringstream            in(state.get_string("particles"));
-      boost::archive::text_iarchive archive(in);
-      archive >> points.handler;
-    }
-    points.handler.deserialize();
+    // The files passed their checksums (read_state()); a library's
+    // exception here still becomes an InputError naming the file.
+    const MPI_Comm comm = grid.communicator;
+    guarded_read(comm, resumed_from + "/triangulation", [&]() {
+      tria->load(resumed_from + "/triangulation");
+    });
+    const std::string &archive_text = state.get_string("particles");
+    guarded_read(comm,
+                 resumed_from + "/state.txt (entry <particles>)",
+                 [&]() {
+                   std::istringstream            in(archive_text);
+                   boost::archive::text_iarchive archive(in);
+                   archive >> points.handler;
+                 });
+    guarded_read(comm, resumed_from + "/triangulation_variable.data", [&]() {
+      points.handler.deserialize();
+    });
     points.handler.update_cached_numbers();
 
     std::vector<std::vector<double>> fields(
@@ -257,19 +552,36 @@ namespace impm
             return std::vector<char>();
           },
           /*returns_variable_size_data=*/false);
+        // A cell whose data has another size than the n_cell_fields of
+        // state.txt: counted, not copied (a Release build has no Assert),
+        // and an InputError on every rank after the unpacking.
+        std::size_t bad_size = 0, n_bad = 0;
         tria->notify_ready_to_unpack(
           handle,
-          [&fields](
+          [&fields, &bad_size, &n_bad](
             const typename Triangulation<dim>::cell_iterator &cell,
             const typename Triangulation<dim>::CellStatus,
             const boost::iterator_range<std::vector<char>::const_iterator>
               &data) {
-            AssertDimension(data.size(), fields.size() * sizeof(double));
+            if (std::size_t(data.size()) != fields.size() * sizeof(double))
+              {
+                bad_size = data.size();
+                ++n_bad;
+                return;
+              }
             for (unsigned int f = 0; f < fields.size(); ++f)
               std::memcpy(&fields[f][cell->active_cell_index()],
                           &*data.begin() + f * sizeof(double),
                           sizeof(double));
           });
+        bad_size = Utilities::MPI::max(bad_size, comm);
+        if (Utilities::MPI::sum(n_bad, comm) > 0)
+          throw InputError(
+            "the checkpoint file " + resumed_from +
+            "/triangulation_fixed.data holds " + std::to_string(bad_size) +
+            " bytes per cell, but state.txt has " +
+            std::to_string(fields.size()) + " cell fields (" +
+            std::to_string(fields.size() * sizeof(double)) + " bytes).");
         cells.update(grid);
         for (auto &field : fields)
           cells.exchange_to_ghosts(field);

@@ -27,7 +27,9 @@ namespace impm
    *   material points (ParticleHandler::prepare_for_serialization()) and the
    *   cell fields, so that a run resumes on any number of ranks;
    * - `state.txt` (rank 0): the SavedState with the particle handler's own
-   *   counters, in `name count values` lines written with 17 digits.
+   *   counters, in `name count values` lines written with 17 digits;
+   * - `manifest.txt` (rank 0, written last): the size and CRC-32 of each
+   *   file, which resume checks before any library reads one.
    *
    * It is written to `checkpoint.tmp/` and renamed; the previous one is kept
    * as `checkpoint.prev/`, so a crash while writing loses nothing.
@@ -64,8 +66,11 @@ namespace impm
           MaterialPoints<dim> &points,
           const std::string   &directory);
 
-    /// The state of the newest complete checkpoint of @p directory
-    /// (collective); InputError when there is none.
+    /// The state of the newest intact checkpoint of @p directory
+    /// (collective): rank 0 checks each folder's files against its
+    /// manifest.txt first, and says on stderr which file of a newer one is
+    /// damaged when it falls back to checkpoint.prev. InputError, naming
+    /// each folder and what is wrong with it, when none is intact.
     SavedState
     read_state(const std::string &directory, MPI_Comm communicator);
 
@@ -81,6 +86,9 @@ namespace impm
 
     /// The folder the run resumed from ("" if it did not).
     std::string resumed_from;
+    /// On rank 0, the newer checkpoints read_state() passed over, each as
+    /// "folder: what is wrong" (empty if it used the newest).
+    std::vector<std::string> skipped;
     /// Size (bytes) and wall time (s) of the last checkpoint written.
     std::uintmax_t last_size       = 0;
     double         last_write_time = 0;
