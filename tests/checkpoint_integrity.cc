@@ -417,7 +417,8 @@ main(int argc, char **argv)
   deallog << "intact: read " << intact.read << ", warnings <"
           << intact.warnings << ">" << std::endl;
   const double bound = two_ranks ? 1e-13 : 0.;
-  deallog << "intact: equals the uninterrupted run to " << bound << ": "
+  deallog << "intact: equals the uninterrupted run (bit for bit on one rank, "
+             "to 1e-13 on two): "
           << yes_no(difference(reference.rows, intact.rows, wall) <= bound)
           << std::endl;
 
