@@ -57,9 +57,10 @@ namespace impm
         ") would need " + number_text(steps_left) +
         " more steps to reach End time = " + number_text(end_time) +
         ", more than the " + number_text(max_steps) +
-        " a run can take: check End time, the CFL number or Fixed time "
-        "step, and the Material parameters that set the time step (a "
-        "density, stiffness, sound speed or viscosity far out of range).");
+        " a run can take: the run has become unstable (lower the CFL "
+        "number), or End time, the CFL number, Fixed time step or a "
+        "Material parameter that sets the step (a density, stiffness, sound "
+        "speed or viscosity) is far out of range.");
     return dt;
   }
 

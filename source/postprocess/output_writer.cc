@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
@@ -719,7 +720,8 @@ namespace impm
   void
   OutputWriter<dim>::load(const SavedState &state)
   {
-    counter          = static_cast<unsigned int>(state.get("output/counter"));
+    counter = static_cast<unsigned int>(state.get_count(
+      "output/counter", std::numeric_limits<unsigned int>::max()));
     const auto times = state.get_vector("output/record_times");
     const auto particle_files =
       Utilities::split_string_list(state.get_string("output/particle_files"),
