@@ -104,8 +104,12 @@ namespace impm
                               const unsigned long long n_particles,
                               const unsigned long long n_cells)
   {
+    // Not live: every 5 % of End time, and at least once a minute, so that
+    // a slow run (a tiny step) shows its rate and the time it has left.
     if (!((live && wall_time - last_progress_wall > 0.2) ||
-          (!live && time >= next_progress_time) || finished()))
+          (!live && (time >= next_progress_time ||
+                     wall_time - last_progress_wall > 60)) ||
+          finished()))
       return;
     const double       left = wall_time * (end_time - time) / std::max(time, 1e-300);
     std::ostringstream line;
