@@ -46,31 +46,7 @@ namespace fs = std::filesystem;
 
 namespace
 {
-  const std::string dam_break = R"(
-set Dimension = 2
-set Method    = iMPM
-subsection Grid
-  set Lower corner = 0, 0
-  set Upper corner = 1.6, 0.8
-  set Cell size    = 0.02
-end
-subsection Material
-  set Model     = Newtonian fluid
-  set Density   = 1000
-  set Viscosity = 1.01e-3
-end
-subsection Material points
-  set Particles per cell = 2
-  subsection Region
-    set Function expression = (x < 0.6 && y < 0.4) ? 1 : 0
-  end
-end
-subsection Gravity
-  set Vector = 0, -9.8
-end
-subsection Time stepping
-  set CFL number = 0.5
-end
+  const std::string dam_break = small_dam_break + R"(
 subsection Postprocess
   set Output interval        = 0.02
   set Output format          = none

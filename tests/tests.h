@@ -32,6 +32,36 @@ initlog()
 }
 
 /// A Simulator for the parameter text @p prm_text (output in @p folder).
+/// The small iMPM dam break of the checkpoint tests (a 1.6 x 0.8 m box of
+/// 0.02 m cells, 0.6 x 0.4 m of water) up to its Postprocess subsection,
+/// which each test adds.
+inline const std::string small_dam_break = R"(
+set Dimension = 2
+set Method    = iMPM
+subsection Grid
+  set Lower corner = 0, 0
+  set Upper corner = 1.6, 0.8
+  set Cell size    = 0.02
+end
+subsection Material
+  set Model     = Newtonian fluid
+  set Density   = 1000
+  set Viscosity = 1.01e-3
+end
+subsection Material points
+  set Particles per cell = 2
+  subsection Region
+    set Function expression = (x < 0.6 && y < 0.4) ? 1 : 0
+  end
+end
+subsection Gravity
+  set Vector = 0, -9.8
+end
+subsection Time stepping
+  set CFL number = 0.5
+end
+)";
+
 template <int dim>
 std::unique_ptr<impm::Simulator<dim>>
 make_simulator(const std::string &prm_text, const std::string &folder, std::ostream &progress)
