@@ -5,6 +5,7 @@
 
 #include <impm/checkpoint/checkpoint.h>
 #include <impm/core/exceptions.h>
+#include <impm/core/parameter_tools.h>
 #include <impm/core/phase_timer.h>
 #include <impm/core/file_tools.h>
 
@@ -13,7 +14,6 @@
 #include <zlib.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -266,7 +266,10 @@ namespace impm
         }
       catch (const std::exception &e)
         {
-          error = e.what();
+          // deal.II's message on one line, without its source location.
+          error = parameter_error_message(e);
+          if (error.empty())
+            error = "unknown error";
         }
       catch (...)
         {
@@ -278,20 +281,8 @@ namespace impm
         Utilities::MPI::min(error.empty() ? n : rank, comm);
       if (first_failed == n)
         return;
-      error = Utilities::MPI::broadcast(comm, error, first_failed);
-      // deal.II's messages span several lines, with the source location;
-      // their "Additional information" is what says what is wrong.
-      const auto info = error.find("Additional information:");
-      if (info != std::string::npos)
-        error = error.substr(info + 23, error.find("----", info) - info - 23);
-      std::string reason;
-      for (const char c : error)
-        if (!std::isspace(static_cast<unsigned char>(c)))
-          reason += c;
-        else if (!reason.empty() && reason.back() != ' ')
-          reason += ' ';
-      while (!reason.empty() && reason.back() == ' ')
-        reason.pop_back();
+      const std::string reason =
+        Utilities::MPI::broadcast(comm, error, first_failed);
       throw InputError("the checkpoint file " + file +
                        " is not readable: " + reason.substr(0, 200) +
                        " (its checksum matched the manifest: was it written "
