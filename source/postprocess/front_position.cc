@@ -3,7 +3,6 @@
 #include <impm/postprocess/interface.h>
 
 #include <algorithm>
-#include <cmath>
 #include <limits>
 
 namespace impm
@@ -64,10 +63,9 @@ namespace impm
     for (const auto &particle : state.points.handler)
       if (particle.get_location()[dim > 1 ? 1 : 0] - bottom < h)
         front = std::max(front, particle.get_location()[0]);
-    front = Utilities::MPI::max(front, state.grid.communicator);
-    // No point near the bottom: there is no front (doc/output.md).
-    return {std::isfinite(front) ? front :
-                                   std::numeric_limits<double>::quiet_NaN()};
+    // No point near the bottom leaves -inf, which statistics.csv writes as
+    // nan (undefined, doc/output.md).
+    return {Utilities::MPI::max(front, state.grid.communicator)};
   }
 
   IMPM_REGISTER_POSTPROCESSOR(
