@@ -99,10 +99,13 @@ namespace impm
     if (!adaptive.enabled && !parallel)
       return;
     TimerOutput::Scope phase(timer, "refinement");
-    // At the set-up, one level per pass, each on points seeded anew.
+    // At the set-up, one level per pass, each on points seeded anew: the
+    // refinement from Cell size up and the coarsening down to the coarsest
+    // level.
     const unsigned int passes =
       initial && adaptive.enabled ?
-        std::max(adaptive.maximum_level, grid.static_refinement_levels) :
+        std::max(adaptive.maximum_level, grid.static_refinement_levels) +
+          std::max(0, -adaptive.coarsest_level(grid)) :
         1;
     for (unsigned int pass = 0; pass < passes; ++pass)
       {
@@ -113,7 +116,8 @@ namespace impm
             if (adaptive.criterion ==
                 AdaptiveRefinement<dim>::Criterion::free_surface)
               method->update_free_surface(); // where the points are now
-            flagged = adaptive.flag_cells(grid, cells, level_set, points);
+            flagged =
+              adaptive.flag_cells(grid, cells, level_set, points, initial);
           }
         // Repartition on its own only when the points are out of balance.
         if (!flagged && !(parallel && adaptive.imbalance(grid, points) >

@@ -11,6 +11,11 @@ namespace impm
 {
   namespace
   {
+    /// The depth below the surface, in finest cell edges, to which phi is
+    /// the distance; deeper fluid cells have phi = -depth_limit finest
+    /// edges (doc/incompressible_mpm.md, "The level set").
+    constexpr double depth_limit = 6;
+
     /// Euclidean distance from @p x to the box of half-length @p l at @p c.
     template <int dim>
     inline double
@@ -270,6 +275,11 @@ namespace impm
     for (const unsigned int k : region)
       if (d[k] >= r)
         u[k] = std::isfinite(d[k]) ? r - d[k] : -infinity;
+    // The depth is wanted where the surface terms read it (the curvature's
+    // stencil, the ghost fluid's theta: two cells), not through the whole
+    // body: beyond depth_limit the sweeps stop (on a graded grid in
+    // Morton order they took 26 sweeps to the bottom of a dam break).
+    const double u_max = r + depth_limit * 2 * r;
     // Sweeps to the fixed point: the depth is then the same for any
     // order of the cells, so on any partition of them (a fixed count of
     // sweeps left the deep cells' depth to the partition's shape).
@@ -284,7 +294,7 @@ namespace impm
             if (!(d[k] < r))
               continue;
             const double v = upwind(k, u);
-            if (v < u[k])
+            if (v < u[k] && v <= u_max)
               {
                 u[k]    = v;
                 changed = true;
@@ -296,14 +306,15 @@ namespace impm
           break;
       }
 
-    // 3. phi = psi + r; cells the band did not reach lie deep inside. The
+    // 3. phi = psi + r; cells the band did not reach lie at least
+    //    depth_limit deep (phi = r - u_max). The
     //    ghost cells too (d and u are their owners'), so that every rank
     //    sees its ghosts as their owners do.
     const auto set_phi = [&](const unsigned int k) {
       if (d[k] >= r)
         phi[k] = std::isfinite(d[k]) ? d[k] : 4 * r;
       else
-        phi[k] = std::isfinite(u[k]) ? r - u[k] : -4 * r;
+        phi[k] = std::isfinite(u[k]) ? r - u[k] : r - u_max;
       type[k] = phi[k] < 0 ? CellType::fluid : CellType::air;
     };
     for (const unsigned int k : region)

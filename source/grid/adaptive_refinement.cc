@@ -39,6 +39,17 @@ namespace impm
                       "Refinement levels above the coarse Cell size: the "
                       "finest cells have edge Cell size / 2^Maximum level.");
     prm.declare_entry(
+      "Minimum level",
+      "0",
+      Patterns::Integer(-30, 11),
+      "The level the cells away from the surface (or material) coarsen to: "
+      "0 keeps them at Cell size; a negative level lets the cells without "
+      "material (the air) coarsen beyond it, to cells of edge Cell size x "
+      "2^-Minimum level, at most to the forest's trees (a lower value means "
+      "the trees), wherever such a cell lies whole inside the box. The "
+      "material's cells stay at Cell size at least. Inside Grid/Static "
+      "refinement/Region the static Levels hold instead.");
+    prm.declare_entry(
       "Criterion",
       "free surface",
       Patterns::Selection("free surface|material"),
@@ -75,6 +86,14 @@ namespace impm
     prm.enter_subsection("Adaptive refinement");
     enabled       = prm.get_bool("Enabled");
     maximum_level = prm.get_integer("Maximum level");
+    minimum_level = prm.get_integer("Minimum level");
+    if (minimum_level >= static_cast<int>(maximum_level))
+      throw InputError(
+        "Grid/Adaptive refinement/Minimum level = " +
+        std::to_string(minimum_level) +
+        " is not below Maximum level = " + std::to_string(maximum_level) +
+        ": the cells away from the surface must be coarser than those at "
+        "it.");
     criterion     = prm.get("Criterion") == "material" ? Criterion::material
                                                        : Criterion::free_surface;
     band_width    = prm.get_double("Band width");
@@ -114,9 +133,11 @@ namespace impm
   AdaptiveRefinement<dim>::flag_cells(const BackgroundGrid<dim> &grid,
                                       const CellTable<dim>      &table,
                                       const LevelSet<dim>       &level_set,
-                                      MaterialPoints<dim>       &points)
+                                      MaterialPoints<dim>       &points,
+                                      const bool                 initial)
   {
     const unsigned int n        = table.n_cells();
+    const int          coarsest = coarsest_level(grid);
     const double       infinity = std::numeric_limits<double>::max();
 
     // The seed cells, on the owned cells, then on the ghosts.
@@ -138,7 +159,8 @@ namespace impm
 
     // Shortest centre-to-centre paths, cut beyond the largest distance any
     // flag reads (a coarse cell's coarsening threshold).
-    const double cut   = (band_width + 2) * 2 * grid.cell_size;
+    const double cut =
+      (band_width + 2) * 2 * grid.cell_size * std::ldexp(1., -coarsest);
     const auto   relax = [&](const unsigned int c) {
       double best = distance[c];
       for (auto k = table.vertex_neighbors_begin(c);
@@ -194,7 +216,20 @@ namespace impm
 
     // Only a cell the surface is about to reach (half the band) makes the
     // adaptation necessary: p4est's refinement costs about 5 us per cell of
-    // the whole grid, so flags farther out wait for the next one.
+    // the whole grid, so flags farther out wait for the next one. At the
+    // set-up, the coarsening below Cell size is needed too.
+    // Below Cell size only cells without material coarsen (coarse air),
+    // and only into a parent within the box, so that a cell never
+    // straddles the box's faces (BackgroundGrid::is_solid()). The deep
+    // water stays at Cell size: a hanging face across the hydrostatic
+    // gradient gives the two-point flux of the pressure problem an error of
+    // order rho g h (doc/adaptivity_and_parallel.md, "Coarse air").
+    const auto coarse_air = [&](const auto &cell, const unsigned int c) {
+      return points.handler.n_particles_in_cell(cell) == 0 &&
+             (criterion == Criterion::material ||
+              level_set.type[c] != CellType::fluid) &&
+             grid.in_box(cell->parent());
+    };
     bool needed = false;
     for (const unsigned int c : table.owned_cells)
       {
@@ -204,8 +239,8 @@ namespace impm
         const int minimum_level =
           grid.static_refinement_levels > 0 &&
               grid.static_refinement_region.value(table.centres[c]) > 0.5
-            ? grid.static_refinement_levels
-            : 0;
+            ? static_cast<int>(grid.static_refinement_levels)
+            : coarsest;
         cell->clear_refine_flag();
         cell->clear_coarsen_flag();
         if (level < minimum_level ||
@@ -217,8 +252,12 @@ namespace impm
                      distance[c] < 0.5 * band_width * h;
           }
         else if (level > minimum_level &&
-                 distance[c] > (band_width + 1) * 2 * h)
-          cell->set_coarsen_flag();
+                 distance[c] > (band_width + 1) * 2 * h &&
+                 (level > 0 || coarse_air(cell, c)))
+          {
+            cell->set_coarsen_flag();
+            needed = needed || (initial && level <= 0);
+          }
       }
     // The solid cells follow the box cells they touch; one coarser than
     // those now needs the adaptation.

@@ -24,8 +24,9 @@ namespace impm
    * `Band width` cells *of its own size* of the free surface (criterion
    * `free surface`: the cells on either side of a fluid-air crossing) or of
    * material (criterion `material`: the cells holding points), and
-   * coarsened when it lies beyond Band width + 1 cells of its parent's
-   * size; the extra parent cell is the hysteresis that keeps a cell from
+   * coarsened (down to `Minimum level`, which may be below the Cell size:
+   * coarse air and deep water) when it lies beyond Band width + 1 cells of
+   * its parent's size; the extra parent cell is the hysteresis that keeps a cell from
    * being refined and coarsened in turn. The distance is the shortest path
    * from centre to centre through cells that share a vertex. p4est keeps
    * the 2:1 balance and repartitions the cells weighted by cell_weight().
@@ -73,6 +74,8 @@ namespace impm
 
     bool         enabled       = false;
     unsigned int maximum_level = 2;
+    /// May be negative: cells coarser than Cell size (coarsest_level()).
+    int          minimum_level = 0;
     Criterion    criterion     = Criterion::free_surface;
     double       band_width    = 3;
     unsigned int interval      = 5;
@@ -87,6 +90,14 @@ namespace impm
       return grid.cell_size / (1u << levels);
     }
 
+    /// The level the cells away from the surface coarsen to: Minimum
+    /// level, at most down to the forest's trees.
+    int
+    coarsest_level(const BackgroundGrid<dim> &grid) const
+    {
+      return std::max(minimum_level, -static_cast<int>(grid.base_level));
+    }
+
     /// Connects the partition weights (points per cell) to the
     /// triangulation of @p grid; call once the points are seeded.
     void
@@ -98,13 +109,15 @@ namespace impm
      * the cells of @p table (up to date). Returns whether the adaptation
      * is needed: whether the surface (or material) has come within half
      * the band of a cell not yet refined, on any rank; the other flags
-     * wait for that. Collective.
+     * wait for that; with @p initial (the set-up), a flag to coarsen below
+     * Cell size makes it needed too. Collective.
      */
     bool
     flag_cells(const BackgroundGrid<dim> &grid,
                const CellTable<dim>      &table,
                const LevelSet<dim>       &level_set,
-               MaterialPoints<dim>       &points);
+               MaterialPoints<dim>       &points,
+               const bool                 initial = false);
 
     /**
      * Executes the flags (which may be none: then only repartitions), with

@@ -121,6 +121,20 @@ namespace impm
       return false;
     }
 
+    /// True for a cell (active or not) that lies whole inside the box: a
+    /// box cell may be coarsened into it (AdaptiveRefinement, Minimum
+    /// level below 0).
+    bool
+    in_box(const typename Triangulation<dim>::cell_iterator &cell) const
+    {
+      const double tolerance = 1e-6 * cell_size;
+      for (unsigned int d = 0; d < dim; ++d)
+        if (cell->vertex(0)[d] < lower_corner[d] - tolerance ||
+            cell->vertex((1u << dim) - 1)[d] > upper_corner[d] + tolerance)
+          return false;
+      return true;
+    }
+
     /// Refinement level above the Cell size (negative for coarse solid
     /// cells).
     int
