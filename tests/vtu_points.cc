@@ -6,16 +6,25 @@
 // components for the points and the velocity), the cells are VTK vertices
 // 0 .. n-1, and each value equals the point's own (location, velocity, the
 // pressure -tr(sigma)/dim, the stress, material id, rank, id) rounded to
-// Float32. On 1 and 2 ranks (each rank reads its own piece).
+// Float32. The grid's piece of the same frame (written directly, each vertex
+// once, the cell fields as VTK CellData) is read back too and compared with
+// the run's grid: its cells are exactly the owned cells with nodal mass at
+// a vertex, each a VTK quad whose vertices are the cell's in VTK's order,
+// no vertex is written twice, and every value equals the engine's nodal
+// velocity and mass at that vertex and the cell's refinement level, rank,
+// pressure, level set and type, rounded to Float32. On 1 and 2 ranks (each
+// rank reads its own pieces).
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/utilities.h>
 
+#include <impm/methods/interface.h>
 #include <impm/particles/particle_properties.h>
 
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <zlib.h>
 
 #include "tests.h"
@@ -106,20 +115,24 @@ end
   const unsigned int rank = Utilities::MPI::this_mpi_process(comm);
 
   // The newest frame of this rank.
-  std::string newest;
-  for (const auto &entry : std::filesystem::directory_iterator("vtu_points"))
-    {
-      const std::string name = entry.path().filename().string();
-      if (name.rfind("particles_", 0) == 0 &&
-          name.find("." + Utilities::int_to_string(rank, 4) + ".vtu") !=
-            std::string::npos &&
-          name > newest)
-        newest = name;
-    }
-  std::ifstream      in("vtu_points/" + newest);
-  std::ostringstream text;
-  text << in.rdbuf();
-  const auto arrays = read_arrays(text.str());
+  const auto newest_arrays = [rank](const std::string &prefix) {
+    std::string newest;
+    for (const auto &entry :
+         std::filesystem::directory_iterator("vtu_points"))
+      {
+        const std::string name = entry.path().filename().string();
+        if (name.rfind(prefix, 0) == 0 &&
+            name.find("." + Utilities::int_to_string(rank, 4) + ".vtu") !=
+              std::string::npos &&
+            name > newest)
+          newest = name;
+      }
+    std::ifstream      in("vtu_points/" + newest);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return read_arrays(text.str());
+  };
+  const auto arrays = newest_arrays("particles_");
 
   const auto        &handler = sim->get_points().handler;
   const unsigned int n       = handler.n_locally_owned_particles();
@@ -181,4 +194,94 @@ end
           << yes_no(Utilities::MPI::min(int(cells), comm) == 1)
           << "; values that differ from the points' (Float32): "
           << Utilities::MPI::sum(wrong, comm) << std::endl;
+
+  // The grid's piece.
+  const auto grid_arrays = newest_arrays("grid_");
+  const auto &grid  = sim->get_grid();
+  const auto &table = sim->get_cells();
+  auto       &mpm   = sim->get_method().transfer();
+  impm::SimulationState<dim> state{grid, sim->get_points(), 0.};
+  sim->get_method().fill_state(state);
+  auto velocity_nodes = mpm.velocity_new, mass_nodes = mpm.mass;
+  velocity_nodes.update_ghost_values();
+  mass_nodes.update_ghost_values();
+  const auto g_points   = as<float>(grid_arrays.at("points"));
+  const auto g_conn     = as<std::int32_t>(grid_arrays.at("connectivity"));
+  const auto g_types    = as<std::uint8_t>(grid_arrays.at("types"));
+  const auto g_velocity = as<float>(grid_arrays.at("velocity"));
+  const auto g_mass     = as<float>(grid_arrays.at("nodal_mass"));
+  std::map<std::string, std::vector<float>> g_cell;
+  for (const char *name :
+       {"refinement_level", "rank", "pressure", "level_set", "cell_type"})
+    g_cell[name] = as<float>(grid_arrays.at(name));
+  const unsigned int n_cells = g_types.size();
+
+  // The cells the frame must show.
+  std::map<std::pair<float, float>, unsigned int> expected_cells;
+  for (const unsigned int c : table.owned_cells)
+    {
+      const auto dof_cell = grid.dof_cell(table.cells[c]);
+      bool       mass     = false;
+      for (unsigned int v = 0; v < 4; ++v)
+        mass = mass || mass_nodes(dof_cell->vertex_dof_index(v, 0)) > 0;
+      if (mass)
+        expected_cells[{float(table.centres[c][0]),
+                        float(table.centres[c][1])}] = c;
+    }
+  std::set<std::pair<float, float>> seen_vertices;
+  for (unsigned int i = 0; 3 * i < g_points.size(); ++i)
+    seen_vertices.insert({g_points[3 * i], g_points[3 * i + 1]});
+  const bool unique = seen_vertices.size() == g_points.size() / 3;
+  bool       same_cells = n_cells == expected_cells.size() &&
+                    g_conn.size() == 4 * n_cells;
+  unsigned int g_wrong = 0;
+  const unsigned int vtk_order[4] = {0, 1, 3, 2};
+  for (unsigned int k = 0; same_cells && k < n_cells; ++k)
+    {
+      float centre[2] = {0, 0};
+      for (unsigned int v = 0; v < 4; ++v)
+        for (unsigned int d = 0; d < 2; ++d)
+          centre[d] += g_points[3 * g_conn[4 * k + v] + d] / 4;
+      // The centre in Float32 of the vertices may differ from the cell's
+      // own by an ulp: the nearest expected centre.
+      unsigned int c = 0;
+      float        best = 1e30f;
+      for (const auto &[x, cell] : expected_cells)
+        if (const float d2 = (x.first - centre[0]) * (x.first - centre[0]) +
+                             (x.second - centre[1]) * (x.second - centre[1]);
+            d2 < best)
+          best = d2, c = cell;
+      const auto &cell     = table.cells[c];
+      const auto  dof_cell = grid.dof_cell(cell);
+      same_cells = same_cells && g_types[k] == 9 &&
+                   best < 1e-6f * float(table.extents[c][0] *
+                                        table.extents[c][0]);
+      for (unsigned int v = 0; v < 4; ++v)
+        {
+          const int          j      = g_conn[4 * k + v];
+          const unsigned int dealii = vtk_order[v];
+          for (unsigned int d = 0; d < 2; ++d)
+            {
+              g_wrong += g_points[3 * j + d] != float(cell->vertex(dealii)[d]);
+              const auto i = dof_cell->vertex_dof_index(dealii, d);
+              g_wrong += g_velocity[3 * j + d] != float(velocity_nodes(i));
+              g_wrong += g_mass[3 * j + d] != float(mass_nodes(i));
+            }
+        }
+      g_wrong += g_cell["refinement_level"][k] !=
+                 float(grid.refinement_level(cell));
+      g_wrong += g_cell["rank"][k] != float(cell->subdomain_id());
+      g_wrong += g_cell["pressure"][k] != float((*state.pressure)[c]);
+      g_wrong += g_cell["level_set"][k] != float(state.level_set->phi[c]);
+      g_wrong += g_cell["cell_type"][k] !=
+                 float(static_cast<double>(state.level_set->type[c]));
+    }
+  deallog << "grid cells in the frames: "
+          << Utilities::MPI::sum(n_cells, comm)
+          << "; the owned cells with nodal mass, as VTK quads: "
+          << yes_no(Utilities::MPI::min(int(same_cells), comm) == 1)
+          << "; every vertex once: "
+          << yes_no(Utilities::MPI::min(int(unique), comm) == 1)
+          << "; values that differ from the grid's (Float32): "
+          << Utilities::MPI::sum(g_wrong, comm) << std::endl;
 }

@@ -9,6 +9,7 @@
 #include <impm/core/exceptions.h>
 #include <impm/particles/particle_properties.h>
 #include <impm/postprocess/output_writer.h>
+#include <impm/postprocess/vtu_writer.h>
 #include <impm/core/file_tools.h>
 
 // XDMFEntry::serialize() and the containers around it.
@@ -25,6 +26,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <sstream>
 
@@ -34,25 +36,6 @@ namespace impm
 {
   namespace
   {
-    /// The points' scalar fields after the velocity, as INTERFACE.md names
-    /// them: pressure, the stress components, material_id, rank, id.
-    template <int dim>
-    std::vector<std::string>
-    point_scalar_names()
-    {
-      static const char       *axes[] = {"x", "y", "z"};
-      std::vector<std::string> names  = {"pressure"};
-      for (unsigned int i = 0; i < ParticleProperties<dim>::n_tensor_components;
-           ++i)
-        {
-          const auto ij =
-            SymmetricTensor<2, dim>::unrolled_to_component_indices(i);
-          names.push_back(std::string("stress_") + axes[ij[0]] + axes[ij[1]]);
-        }
-      names.insert(names.end(), {"material_id", "rank", "id"});
-      return names;
-    }
-
     /// The material points as dim-0 patches, with the fields INTERFACE.md
     /// names.
     template <int dim>
@@ -66,7 +49,7 @@ namespace impm
       {
         using Props = ParticleProperties<dim>;
         names.assign(dim, "velocity");
-        const auto scalars = point_scalar_names<dim>();
+        const auto scalars = VTU::point_scalar_names<dim>();
         names.insert(names.end(), scalars.begin(), scalars.end());
 
         if (!with_patches)
@@ -125,147 +108,6 @@ namespace impm
       std::vector<std::string>                names;
     };
 
-    // zlib's best compression took 60 % of a 2D dam break run with a frame
-    // every 20 ms; best speed writes files about as small.
-    DataOutBase::VtkFlags
-    fast_vtk_flags()
-    {
-      DataOutBase::VtkFlags flags;
-      flags.compression_level = DataOutBase::VtkFlags::best_speed;
-      return flags;
-    }
-
-    // Base64 of @p size bytes (RFC 4648, padded), as VTK's binary format
-    // wants it.
-    void
-    write_base64(std::ostream &out, const unsigned char *data, std::size_t size)
-    {
-      static const char table[] =
-        "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-      std::string text;
-      text.reserve(4 * ((size + 2) / 3));
-      for (std::size_t i = 0; i < size; i += 3)
-        {
-          const unsigned int n = size - i;
-          const std::uint32_t word =
-            (std::uint32_t(data[i]) << 16) |
-            (n > 1 ? std::uint32_t(data[i + 1]) << 8 : 0) |
-            (n > 2 ? std::uint32_t(data[i + 2]) : 0);
-          text += table[(word >> 18) & 63];
-          text += table[(word >> 12) & 63];
-          text += n > 1 ? table[(word >> 6) & 63] : '=';
-          text += n > 2 ? table[word & 63] : '=';
-        }
-      out << text;
-    }
-
-    // One DataArray's content in VTK's compressed binary form: a header
-    // of four UInt32 (one block, its size twice, the compressed size) and
-    // the zlib block, each in base64, as deal.II's write_vtu writes them.
-    template <typename T>
-    void
-    write_compressed_array(std::ostream &out, const std::vector<T> &data)
-    {
-      const uLong size       = data.size() * sizeof(T);
-      uLongf      compressed = compressBound(size);
-      std::vector<unsigned char> block(compressed);
-      const int status = compress2(block.data(),
-                                   &compressed,
-                                   reinterpret_cast<const Bytef *>(data.data()),
-                                   size,
-                                   Z_BEST_SPEED);
-      AssertThrow(status == Z_OK, ExcMessage("zlib failed to compress"));
-      const std::uint32_t header[4] = {1,
-                                       static_cast<std::uint32_t>(size),
-                                       static_cast<std::uint32_t>(size),
-                                       static_cast<std::uint32_t>(compressed)};
-      write_base64(out,
-                   reinterpret_cast<const unsigned char *>(header),
-                   sizeof(header));
-      write_base64(out, block.data(), compressed);
-      out << '\n';
-    }
-
-    /**
-     * The material points' VTU piece written field by field from the
-     * particle handler: the file deal.II's write_vtu makes of
-     * ParticlePatches (the same arrays, names and compression), without a
-     * patch per point and the copies deal.II makes of them (doc/output.md).
-     */
-    template <int dim>
-    void
-    write_points_vtu(std::ostream              &out,
-                     const MaterialPoints<dim> &points,
-                     const unsigned int         rank)
-    {
-      using Props      = ParticleProperties<dim>;
-      const auto    n  = points.handler.n_locally_owned_particles();
-      constexpr int nt = Props::n_tensor_components;
-      std::vector<float> location(3 * n, 0.f), velocity;
-      std::vector<std::vector<float>> scalars(4 + nt,
-                                              std::vector<float>(n));
-      velocity.assign((dim == 1 ? 1 : 3) * n, 0.f);
-      std::size_t i = 0;
-      for (const auto &particle : points.handler)
-        {
-          const auto props = particle.get_properties();
-          for (unsigned int d = 0; d < dim; ++d)
-            {
-              location[3 * i + d] = particle.get_location()[d];
-              velocity[(dim == 1 ? 1 : 3) * i + d] = props[Props::velocity + d];
-            }
-          const auto sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
-          scalars[0][i] = -trace(sigma) / dim;
-          for (unsigned int c = 0; c < nt; ++c)
-            scalars[1 + c][i] = props[Props::stress + c];
-          scalars[1 + nt][i] = props[Props::material_id];
-          scalars[2 + nt][i] = rank;
-          scalars[3 + nt][i] = particle.get_id();
-          ++i;
-        }
-      const std::vector<std::string> names = point_scalar_names<dim>();
-
-      out << "<?xml version=\"1.0\" ?> \n"
-          << "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
-             "compressor=\"vtkZLibDataCompressor\" byte_order=\"LittleEndian\">\n"
-          << "<UnstructuredGrid>\n"
-          << "<Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n
-          << "\" >\n"
-          << "  <Points>\n"
-          << "    <DataArray type=\"Float32\" NumberOfComponents=\"3\" "
-             "format=\"binary\">\n";
-      write_compressed_array(out, location);
-      out << "    </DataArray>\n  </Points>\n\n  <Cells>\n"
-          << "    <DataArray type=\"Int32\" Name=\"connectivity\" "
-             "format=\"binary\">\n";
-      std::vector<std::int32_t> index(n);
-      std::iota(index.begin(), index.end(), 0);
-      write_compressed_array(out, index);
-      out << "    </DataArray>\n"
-          << "    <DataArray type=\"Int32\" Name=\"offsets\" "
-             "format=\"binary\">\n";
-      for (auto &k : index)
-        ++k;
-      write_compressed_array(out, index);
-      out << "    </DataArray>\n"
-          << "    <DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n";
-      write_compressed_array(out, std::vector<std::uint8_t>(n, 1)); // VTK_VERTEX
-      out << "    </DataArray>\n  </Cells>\n"
-          << "  <PointData Scalars=\"scalars\">\n"
-          << "    <DataArray type=\"Float32\" Name=\"velocity\""
-          << (dim == 1 ? "" : " NumberOfComponents=\"3\"")
-          << " format=\"binary\">\n";
-      write_compressed_array(out, velocity);
-      out << "    </DataArray>\n";
-      for (unsigned int k = 0; k < names.size(); ++k)
-        {
-          out << "    <DataArray type=\"Float32\" Name=\"" << names[k]
-              << "\" format=\"binary\">\n";
-          write_compressed_array(out, scalars[k]);
-          out << "    </DataArray>\n";
-        }
-      out << "  </PointData>\n </Piece>\n </UnstructuredGrid>\n</VTKFile>\n";
-    }
 
     std::string
     piece_name(const std::string &base, const unsigned int rank)
@@ -497,7 +339,7 @@ namespace impm
       void
       write_vtu(std::ostream &out) const
       {
-        write_points_vtu(out, points, rank);
+        VTU::write_points(out, points, rank);
       }
       void
       write_pvtu_record(std::ostream                   &out,
@@ -523,19 +365,6 @@ namespace impm
                                 const LevelSet<dim>       *level_set,
                                 const std::vector<double> *pressure)
   {
-    DataOut<dim> data_out;
-    data_out.attach_dof_handler(grid.dof_handler);
-    std::vector<DataComponentInterpretation::DataComponentInterpretation>
-      interpretation(dim,
-                     DataComponentInterpretation::component_is_part_of_vector);
-    data_out.add_data_vector(mpm.velocity_new,
-                             std::vector<std::string>(dim, "velocity"),
-                             DataOut<dim>::type_dof_data,
-                             interpretation);
-    data_out.add_data_vector(mpm.mass,
-                             std::vector<std::string>(dim, "nodal_mass"),
-                             DataOut<dim>::type_dof_data,
-                             interpretation);
     // The frame shows the cells where the grid carries the solution, those
     // with nodal mass at a vertex (doc/output.md): the empty rest of the
     // box costs no output, and no loop here visits it. Mass lies on the
@@ -591,6 +420,24 @@ namespace impm
     for (unsigned int i = 0; i < shown.size(); ++i)
       position[shown[i]] = i;
 
+    if (format == OutputFormat::vtu)
+      {
+        write_grid_vtu(time, base, grid, mpm, mass, shown, level_set, pressure);
+        return;
+      }
+    DataOut<dim> data_out;
+    data_out.attach_dof_handler(grid.dof_handler);
+    std::vector<DataComponentInterpretation::DataComponentInterpretation>
+      interpretation(dim,
+                     DataComponentInterpretation::component_is_part_of_vector);
+    data_out.add_data_vector(mpm.velocity_new,
+                             std::vector<std::string>(dim, "velocity"),
+                             DataOut<dim>::type_dof_data,
+                             interpretation);
+    data_out.add_data_vector(mpm.mass,
+                             std::vector<std::string>(dim, "nodal_mass"),
+                             DataOut<dim>::type_dof_data,
+                             interpretation);
     Vector<float> level(tria.n_active_cells()), rank(tria.n_active_cells());
     for (const unsigned int c : shown)
       {
@@ -637,15 +484,97 @@ namespace impm
         return cell_of(t, position[cell->active_cell_index()] + 1);
       });
     data_out.build_patches(grid.mapping);
-    if (format == OutputFormat::hdf5)
+    grid_entries.emplace_back(
+      time, write_hdf5_frame(data_out, directory, base, time, communicator));
+  }
+
+  template <int dim>
+  void
+  OutputWriter<dim>::write_grid_vtu(
+    const double                              time,
+    const std::string                        &base,
+    const BackgroundGrid<dim>                &grid,
+    const ExplicitMPM<dim>                   &mpm,
+    const typename ExplicitMPM<dim>::Vector  &mass,
+    const std::vector<unsigned int>          &shown,
+    const LevelSet<dim>                      *level_set,
+    const std::vector<double>                *pressure)
+  {
+    // Each vertex once (numbered in the order the cells reach it), the
+    // nodal fields at it, the cell fields once per cell (doc/output.md).
+    constexpr unsigned int per_cell = 1u << dim;
+    const unsigned int     width    = dim == 1 ? 1 : 3;
+    const CellTable<dim>  &table    = mpm.cell_table();
+    typename ExplicitMPM<dim>::Vector velocity(mpm.velocity_new);
+    velocity.update_ghost_values();
+    std::vector<Point<dim>>   vertices;
+    std::vector<unsigned int> cell_vertices;
+    cell_vertices.reserve(per_cell * shown.size());
+    std::vector<VTU::Field> point_fields = {{"velocity", width, {}},
+                                            {"nodal_mass", width, {}}};
+    std::vector<VTU::Field> cell_fields  = {{"refinement_level", 1, {}},
+                                           {"rank", 1, {}}};
+    if (level_set != nullptr && pressure != nullptr)
+      for (const char *name : {"pressure", "level_set", "cell_type"})
+        cell_fields.push_back({name, 1, {}});
+    std::map<unsigned int, unsigned int> number; // triangulation vertex -> piece
+    for (const unsigned int c : shown)
       {
-        grid_entries.emplace_back(
-          time,
-          write_hdf5_frame(data_out, directory, base, time, communicator));
-        return;
+        const auto &cell     = table.cells[c];
+        const auto  dof_cell = grid.dof_cell(cell);
+        for (unsigned int v = 0; v < per_cell; ++v)
+          {
+            const auto [entry, added] =
+              number.emplace(cell->vertex_index(v), vertices.size());
+            cell_vertices.push_back(entry->second);
+            if (!added)
+              continue;
+            vertices.push_back(cell->vertex(v));
+            for (unsigned int d = 0; d < width; ++d)
+              {
+                const bool   in  = d < dim;
+                const auto   i   = in ? dof_cell->vertex_dof_index(v, d) : 0;
+                point_fields[0].values.push_back(in ? velocity(i) : 0.);
+                point_fields[1].values.push_back(in ? mass(i) : 0.);
+              }
+          }
+        cell_fields[0].values.push_back(grid.refinement_level(cell));
+        cell_fields[1].values.push_back(cell->subdomain_id());
+        if (cell_fields.size() > 2)
+          {
+            cell_fields[2].values.push_back(
+              c < pressure->size() ? (*pressure)[c] : 0.);
+            cell_fields[3].values.push_back(
+              c < level_set->phi.size() ? level_set->phi[c] : 0.);
+            cell_fields[4].values.push_back(
+              c < level_set->type.size() ?
+                static_cast<double>(level_set->type[c]) :
+                0.);
+          }
       }
-    data_out.set_flags(fast_vtk_flags());
-    write_pieces_and_record(directory, base, communicator, data_out);
+    struct Writer
+    {
+      const std::vector<Point<dim>>   &vertices;
+      const std::vector<unsigned int> &cell_vertices;
+      const std::vector<VTU::Field>   &point_fields, &cell_fields;
+      void
+      write_vtu(std::ostream &out) const
+      {
+        VTU::write_cells<dim>(
+          out, vertices, cell_vertices, point_fields, cell_fields);
+      }
+      void
+      write_pvtu_record(std::ostream                   &out,
+                        const std::vector<std::string> &pieces) const
+      {
+        VTU::write_cells_record(out, pieces, point_fields, cell_fields);
+      }
+    };
+    write_pieces_and_record(
+      directory,
+      base,
+      communicator,
+      Writer{vertices, cell_vertices, point_fields, cell_fields});
     grid_records.emplace_back(time, base + ".pvtu");
   }
 

@@ -84,6 +84,17 @@ namespace impm
                const ExplicitMPM<dim>    &mpm,
                const LevelSet<dim>       *level_set,
                const std::vector<double> *pressure);
+    /// The VTU piece of the cells @p shown (active cell indices) and its
+    /// record; @p mass is the ghosted nodal mass.
+    void
+    write_grid_vtu(const double                             time,
+                   const std::string                       &base,
+                   const BackgroundGrid<dim>               &grid,
+                   const ExplicitMPM<dim>                  &mpm,
+                   const typename ExplicitMPM<dim>::Vector &mass,
+                   const std::vector<unsigned int>         &shown,
+                   const LevelSet<dim>                     *level_set,
+                   const std::vector<double>               *pressure);
 
     std::string                                 directory;
     MPI_Comm                                    communicator;

@@ -1,0 +1,68 @@
+#pragma once
+
+#include <deal.II/base/point.h>
+
+#include <impm/particles/material_points.h>
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace impm
+{
+  using namespace dealii;
+
+  /**
+   * VTK's XML unstructured-grid pieces written array by array: each array
+   * zlib-compressed (best speed) in one block and base64-encoded, the
+   * layout deal.II's write_vtu gives them (doc/output.md), so that the
+   * output costs what the data are and no copies of them.
+   */
+  namespace VTU
+  {
+    /// A named Float32 array with @p n_components values per entry.
+    struct Field
+    {
+      std::string        name;
+      unsigned int       n_components;
+      std::vector<float> values;
+    };
+
+    /// The points' scalar fields after the velocity, as doc/output.md names
+    /// them: pressure, the stress components, material_id, rank, id.
+    template <int dim>
+    std::vector<std::string>
+    point_scalar_names();
+
+    /// The material points owned by this rank as VTK vertices with their
+    /// fields (doc/output.md, "Point fields").
+    template <int dim>
+    void
+    write_points(std::ostream              &out,
+                 const MaterialPoints<dim> &points,
+                 const unsigned int         rank);
+
+    /**
+     * Cells given by @p cell_vertices (2^dim indices into @p vertices per
+     * cell, in deal.II's vertex order), with fields at the vertices and on
+     * the cells. Each vertex is written once, and a cell field once per
+     * cell (VTK's CellData), unlike deal.II's DataOut, which writes a patch
+     * with its own vertices per cell.
+     */
+    template <int dim>
+    void
+    write_cells(std::ostream                    &out,
+                const std::vector<Point<dim>>   &vertices,
+                const std::vector<unsigned int> &cell_vertices,
+                const std::vector<Field>        &point_fields,
+                const std::vector<Field>        &cell_fields);
+
+    /// The .pvtu record of the pieces write_cells() wrote with these
+    /// fields.
+    void
+    write_cells_record(std::ostream                   &out,
+                       const std::vector<std::string> &pieces,
+                       const std::vector<Field>       &point_fields,
+                       const std::vector<Field>       &cell_fields);
+  } // namespace VTU
+} // namespace impm
