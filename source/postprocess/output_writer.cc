@@ -9,6 +9,7 @@
 #include <impm/core/exceptions.h>
 #include <impm/particles/particle_properties.h>
 #include <impm/postprocess/output_writer.h>
+#include <impm/postprocess/hdf5_writer.h>
 #include <impm/postprocess/vtu_writer.h>
 #include <impm/core/file_tools.h>
 
@@ -142,149 +143,6 @@ namespace impm
       });
     }
 
-    /// Writes the patches of @p writer to DIRECTORY/BASE.h5 with parallel
-    /// HDF5 (one file for all ranks) and returns the XDMF entry of that
-    /// frame (valid on rank 0). HDF5 writes in place, so the file is
-    /// written under a temporary name that rank 0 renames once every rank
-    /// is done: a crash mid-write never leaves a partial BASE.h5. A frame
-    /// without any patch (no material point left) has no file, and its
-    /// entry is invalid, which XDMFEntry::get_xdmf_content skips.
-    template <int patch_dim, int spacedim>
-    XDMFEntry
-    write_hdf5_frame(const DataOutInterface<patch_dim, spacedim> &writer,
-                     const std::string                           &directory,
-                     const std::string                           &base,
-                     const double                                 time,
-                     MPI_Comm                                     comm)
-    {
-      // Duplicate vertices are kept: DataOut writes cell fields as the
-      // values at each cell's own vertices, and merging the vertices of
-      // neighbouring cells would keep only one cell's value there. This
-      // also makes the sizes independent of the partition.
-      DataOutBase::DataOutFilter filter(
-        DataOutBase::DataOutFilterFlags(/*filter_duplicate_vertices*/ false,
-                                        /*xdmf_hdf5_output*/ true));
-      writer.write_filtered_data(filter);
-
-      // deal.II 9.4 hands HDF5 a null buffer on a rank without nodes, where
-      // H5Dwrite fails on that rank alone and the others wait forever in
-      // the collective calls; so only the ranks with nodes write.
-      const bool         has_nodes = filter.n_nodes() > 0;
-      const unsigned int rank      = Utilities::MPI::this_mpi_process(comm);
-      if (Utilities::MPI::sum(has_nodes ? 1U : 0U, comm) == 0)
-        return XDMFEntry();
-      MPI_Comm writers = MPI_COMM_NULL;
-      MPI_Comm_split(comm, has_nodes ? 0 : MPI_UNDEFINED, rank, &writers);
-
-      const std::string name      = base + ".h5";
-      const std::string path      = directory + "/" + name;
-      const std::string temporary = path + ".tmp";
-      try
-        {
-          collective_write(comm, [&]() {
-            if (!has_nodes)
-              return;
-            try
-              {
-                writer.write_hdf5_parallel(filter, temporary, writers);
-              }
-            catch (const ExceptionBase &e)
-              {
-                // deal.II's AssertThrow on an HDF5 status (HDF5 has printed
-                // its error stack to stderr). The first sentence says what
-                // failed; the rest of ExcIO's text is generic advice.
-                std::ostringstream info;
-                e.print_info(info);
-                std::string reason = Utilities::trim(info.str());
-                reason = reason.substr(0, reason.find_first_of(".\n"));
-                throw OutputError("HDF5 could not write " + temporary + ": " +
-                                  reason);
-              }
-          });
-        }
-      catch (...)
-        {
-          if (writers != MPI_COMM_NULL)
-            MPI_Comm_free(&writers);
-          throw;
-        }
-      if (writers != MPI_COMM_NULL)
-        MPI_Comm_free(&writers);
-
-      collective_write(comm, [&]() {
-        if (rank == 0 && std::rename(temporary.c_str(), path.c_str()) != 0)
-          throw OutputError("cannot rename " + temporary + " to " + path);
-      });
-
-      // The entry that DataOutInterface::create_xdmf_entry would make, but
-      // that one takes the field names from rank 0's own patches and its
-      // cell count is wrong on a rank without patches. The XDMF file refers
-      // to the final name, relative to its own folder.
-      const std::uint64_t n_nodes =
-        Utilities::MPI::sum<std::uint64_t>(filter.n_nodes(), comm);
-      const std::uint64_t n_cells =
-        Utilities::MPI::sum<std::uint64_t>(has_nodes ? filter.n_cells() : 0,
-                                           comm);
-      std::vector<std::pair<std::string, unsigned int>> fields;
-      for (unsigned int i = 0; has_nodes && i < filter.n_data_sets(); ++i)
-        fields.emplace_back(filter.get_data_set_name(i),
-                            filter.get_data_set_dim(i));
-      const unsigned int n_ranks = Utilities::MPI::n_mpi_processes(comm);
-      const unsigned int first_rank =
-        Utilities::MPI::min(has_nodes ? rank : n_ranks, comm);
-      fields = Utilities::MPI::broadcast(comm, fields, first_rank);
-      XDMFEntry entry(name, name, time, n_nodes, n_cells, patch_dim, spacedim);
-      for (const auto &[field, components] : fields)
-        entry.add_attribute(field, components);
-      return entry;
-    }
-
-    /// The time-series record of the frames in @p entries, as
-    /// DataOutInterface::write_xdmf_file writes it. That function takes the
-    /// cell kind from the first local patch, which rank 0 need not have (no
-    /// material point in its part of the domain), and it writes in place;
-    /// here rank 0 writes the file whole or not at all.
-    void
-    write_xdmf_record(const std::string                               &path,
-                      const std::vector<std::pair<double, XDMFEntry>> &entries,
-                      const ReferenceCell                             &cell,
-                      MPI_Comm                                         comm)
-    {
-      collective_write(comm, [&]() {
-        if (Utilities::MPI::this_mpi_process(comm) != 0)
-          return;
-        write_file_atomically(path, [&](std::ostream &out) {
-          out << "<?xml version=\"1.0\" ?>\n"
-              << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-              << "<Xdmf Version=\"2.0\">\n"
-              << "  <Domain>\n"
-              << "    <Grid Name=\"CellTime\" GridType=\"Collection\" "
-                 "CollectionType=\"Temporal\">\n";
-          for (const auto &[time, entry] : entries)
-            {
-              // XDMFEntry prints the time with 6 digits, which would merge
-              // frames of a long run with a short output interval; this
-              // writes it with the 12 of statistics.csv.
-              std::string       content = entry.get_xdmf_content(3, cell);
-              const std::string tag     = "<Time Value=\"";
-              const auto        begin   = content.find(tag);
-              if (begin != std::string::npos)
-                {
-                  const auto end = content.find('"', begin + tag.size());
-                  std::ostringstream value;
-                  value << std::setprecision(12) << time;
-                  content.replace(begin + tag.size(),
-                                  end - begin - tag.size(),
-                                  value.str());
-                }
-              out << content;
-            }
-          out << "    </Grid>\n"
-              << "  </Domain>\n"
-              << "</Xdmf>\n";
-        });
-      });
-    }
   } // namespace
 
   std::string
@@ -327,7 +185,7 @@ namespace impm
       {
         particle_entries.emplace_back(
           time,
-          write_hdf5_frame(patches, directory, base, time, communicator));
+          HDF5::write_frame(patches, directory, base, time, communicator));
         return;
       }
     // The piece array by array; the record from the patches' names.
@@ -485,7 +343,7 @@ namespace impm
       });
     data_out.build_patches(grid.mapping);
     grid_entries.emplace_back(
-      time, write_hdf5_frame(data_out, directory, base, time, communicator));
+      time, HDF5::write_frame(data_out, directory, base, time, communicator));
   }
 
   template <int dim>
@@ -593,11 +451,11 @@ namespace impm
     if (format == OutputFormat::hdf5)
       {
         // Rewritten at every output, so the record lists all frames so far.
-        write_xdmf_record(directory + "/particles.xdmf",
+        HDF5::write_xdmf_record(directory + "/particles.xdmf",
                           particle_entries,
                           ReferenceCells::Vertex,
                           communicator);
-        write_xdmf_record(directory + "/grid.xdmf",
+        HDF5::write_xdmf_record(directory + "/grid.xdmf",
                           grid_entries,
                           ReferenceCells::get_hypercube<dim>(),
                           communicator);

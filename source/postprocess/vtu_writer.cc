@@ -9,7 +9,6 @@
 #include <numeric>
 #include <string>
 #include <type_traits>
-
 #include <zlib.h>
 
 namespace impm
@@ -21,7 +20,9 @@ namespace impm
       // Base64 of @p size bytes (RFC 4648, padded), as VTK's binary format
       // wants it.
       void
-      write_base64(std::ostream &out, const unsigned char *data, std::size_t size)
+      write_base64(std::ostream        &out,
+                   const unsigned char *data,
+                   std::size_t          size)
       {
         static const char table[] =
           "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -29,7 +30,7 @@ namespace impm
         text.reserve(4 * ((size + 2) / 3));
         for (std::size_t i = 0; i < size; i += 3)
           {
-            const unsigned int n = size - i;
+            const unsigned int  n = size - i;
             const std::uint32_t word =
               (std::uint32_t(data[i]) << 16) |
               (n > 1 ? std::uint32_t(data[i + 1]) << 8 : 0) |
@@ -49,21 +50,22 @@ namespace impm
       void
       write_compressed_array(std::ostream &out, const std::vector<T> &data)
       {
-        const uLong size       = data.size() * sizeof(T);
-        uLongf      compressed = compressBound(size);
+        const uLong                size       = data.size() * sizeof(T);
+        uLongf                     compressed = compressBound(size);
         std::vector<unsigned char> block(compressed);
         // Floating-point data hold few repeated strings: Huffman coding
         // alone compresses them nearly as far as deflate's string matching,
         // at a fraction of its cost (doc/output.md); the index arrays keep
         // the matching.
         z_stream stream{};
-        int      status = deflateInit2(&stream,
-                                  Z_BEST_SPEED,
-                                  Z_DEFLATED,
-                                  15,
-                                  8,
-                                  std::is_floating_point_v<T> ? Z_HUFFMAN_ONLY :
-                                                                Z_DEFAULT_STRATEGY);
+        int      status =
+          deflateInit2(&stream,
+                       Z_BEST_SPEED,
+                       Z_DEFLATED,
+                       15,
+                       8,
+                       std::is_floating_point_v<T> ? Z_HUFFMAN_ONLY
+                                                   : Z_DEFAULT_STRATEGY);
         if (status == Z_OK)
           {
             stream.next_in =
@@ -80,7 +82,8 @@ namespace impm
         const std::uint32_t header[4] = {1,
                                          static_cast<std::uint32_t>(size),
                                          static_cast<std::uint32_t>(size),
-                                         static_cast<std::uint32_t>(compressed)};
+                                         static_cast<std::uint32_t>(
+                                           compressed)};
         write_base64(out,
                      reinterpret_cast<const unsigned char *>(header),
                      sizeof(header));
@@ -96,7 +99,7 @@ namespace impm
         if (dim == 1)
           return {3, {0, 1}}; // VTK_LINE
         if (dim == 2)
-          return {9, {0, 1, 3, 2}}; // VTK_QUAD
+          return {9, {0, 1, 3, 2}};            // VTK_QUAD
         return {12, {0, 1, 3, 2, 4, 5, 7, 6}}; // VTK_HEXAHEDRON
       }
 
@@ -153,12 +156,11 @@ namespace impm
                  const MaterialPoints<dim> &points,
                  const unsigned int         rank)
     {
-      using Props      = ParticleProperties<dim>;
-      const auto    n  = points.handler.n_locally_owned_particles();
-      constexpr int nt = Props::n_tensor_components;
+      using Props           = ParticleProperties<dim>;
+      const auto         n  = points.handler.n_locally_owned_particles();
+      constexpr int      nt = Props::n_tensor_components;
       std::vector<float> location(3 * n, 0.f), velocity;
-      std::vector<std::vector<float>> scalars(4 + nt,
-                                              std::vector<float>(n));
+      std::vector<std::vector<float>> scalars(4 + nt, std::vector<float>(n));
       velocity.assign((dim == 1 ? 1 : 3) * n, 0.f);
       std::size_t i = 0;
       for (const auto &particle : points.handler)
@@ -166,11 +168,11 @@ namespace impm
           const auto props = particle.get_properties();
           for (unsigned int d = 0; d < dim; ++d)
             {
-              location[3 * i + d] = particle.get_location()[d];
+              location[3 * i + d]                  = particle.get_location()[d];
               velocity[(dim == 1 ? 1 : 3) * i + d] = props[Props::velocity + d];
             }
           const auto sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
-          scalars[0][i] = -trace(sigma) / dim;
+          scalars[0][i]    = -trace(sigma) / dim;
           for (unsigned int c = 0; c < nt; ++c)
             scalars[1 + c][i] = props[Props::stress + c];
           scalars[1 + nt][i] = props[Props::material_id];
@@ -180,15 +182,16 @@ namespace impm
         }
       const std::vector<std::string> names = point_scalar_names<dim>();
 
-      out << "<?xml version=\"1.0\" ?> \n"
-          << "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
-             "compressor=\"vtkZLibDataCompressor\" byte_order=\"LittleEndian\">\n"
-          << "<UnstructuredGrid>\n"
-          << "<Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n
-          << "\" >\n"
-          << "  <Points>\n"
-          << "    <DataArray type=\"Float32\" NumberOfComponents=\"3\" "
-             "format=\"binary\">\n";
+      out
+        << "<?xml version=\"1.0\" ?> \n"
+        << "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
+           "compressor=\"vtkZLibDataCompressor\" byte_order=\"LittleEndian\">\n"
+        << "<UnstructuredGrid>\n"
+        << "<Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n
+        << "\" >\n"
+        << "  <Points>\n"
+        << "    <DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+           "format=\"binary\">\n";
       write_compressed_array(out, location);
       out << "    </DataArray>\n  </Points>\n\n  <Cells>\n"
           << "    <DataArray type=\"Int32\" Name=\"connectivity\" "
@@ -202,9 +205,11 @@ namespace impm
       for (auto &k : index)
         ++k;
       write_compressed_array(out, index);
-      out << "    </DataArray>\n"
-          << "    <DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n";
-      write_compressed_array(out, std::vector<std::uint8_t>(n, 1)); // VTK_VERTEX
+      out
+        << "    </DataArray>\n"
+        << "    <DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n";
+      write_compressed_array(out,
+                             std::vector<std::uint8_t>(n, 1)); // VTK_VERTEX
       out << "    </DataArray>\n  </Cells>\n"
           << "  <PointData Scalars=\"scalars\">\n"
           << "    <DataArray type=\"Float32\" Name=\"velocity\""
@@ -261,8 +266,9 @@ namespace impm
       for (std::size_t c = 0; c < n_cells; ++c)
         offsets[c] = per_cell * (c + 1);
       write_compressed_array(out, offsets);
-      out << "    </DataArray>\n"
-          << "    <DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n";
+      out
+        << "    </DataArray>\n"
+        << "    <DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n";
       write_compressed_array(out, std::vector<std::uint8_t>(n_cells, type));
       out << "    </DataArray>\n  </Cells>\n  <PointData>\n";
       for (const Field &field : point_fields)
@@ -305,15 +311,15 @@ namespace impm
       out << "  </PUnstructuredGrid>\n</VTKFile>\n";
     }
 
-#define IMPM_INSTANTIATE(dim)                                              \
-  template std::vector<std::string> point_scalar_names<dim>();             \
-  template void write_points<dim>(std::ostream &,                         \
-                                  const MaterialPoints<dim> &,            \
-                                  const unsigned int);                    \
-  template void write_cells<dim>(std::ostream &,                          \
-                                 const std::vector<Point<dim>> &,         \
-                                 const std::vector<unsigned int> &,       \
-                                 const std::vector<Field> &,              \
+#define IMPM_INSTANTIATE(dim)                                                           \
+  template std::vector<std::string> point_scalar_names<dim>();                          \
+  template void                     write_points<dim>(std::ostream &,                   \
+                                  const MaterialPoints<dim> &,      \
+                                  const unsigned int);              \
+  template void                     write_cells<dim>(std::ostream &,                    \
+                                 const std::vector<Point<dim>> &,   \
+                                 const std::vector<unsigned int> &, \
+                                 const std::vector<Field> &,        \
                                  const std::vector<Field> &);
     IMPM_INSTANTIATE(1)
     IMPM_INSTANTIATE(2)
