@@ -148,41 +148,19 @@ namespace impm
       });
     }
 
-    template XDMFEntry
-    write_frame<0, 1>(const DataOutInterface<0, 1> &,
-                      const std::string &,
-                      const std::string &,
-                      const double,
-                      MPI_Comm);
-    template XDMFEntry
-    write_frame<0, 2>(const DataOutInterface<0, 2> &,
-                      const std::string &,
-                      const std::string &,
-                      const double,
-                      MPI_Comm);
-    template XDMFEntry
-    write_frame<0, 3>(const DataOutInterface<0, 3> &,
-                      const std::string &,
-                      const std::string &,
-                      const double,
-                      MPI_Comm);
-    template XDMFEntry
-    write_frame<1, 1>(const DataOutInterface<1, 1> &,
-                      const std::string &,
-                      const std::string &,
-                      const double,
-                      MPI_Comm);
-    template XDMFEntry
-    write_frame<2, 2>(const DataOutInterface<2, 2> &,
-                      const std::string &,
-                      const std::string &,
-                      const double,
-                      MPI_Comm);
-    template XDMFEntry
-    write_frame<3, 3>(const DataOutInterface<3, 3> &,
-                      const std::string &,
-                      const std::string &,
-                      const double,
-                      MPI_Comm);
+#define IMPM_INSTANTIATE(patch_dim, spacedim)                 \
+  template XDMFEntry write_frame<patch_dim, spacedim>(         \
+    const DataOutInterface<patch_dim, spacedim> &,             \
+    const std::string &,                                       \
+    const std::string &,                                       \
+    const double,                                              \
+    MPI_Comm);
+    IMPM_INSTANTIATE(0, 1)
+    IMPM_INSTANTIATE(0, 2)
+    IMPM_INSTANTIATE(0, 3)
+    IMPM_INSTANTIATE(1, 1)
+    IMPM_INSTANTIATE(2, 2)
+    IMPM_INSTANTIATE(3, 3)
+#undef IMPM_INSTANTIATE
   } // namespace HDF5
 } // namespace impm
