@@ -9,6 +9,69 @@
 
 namespace impm
 {
+  namespace
+  {
+    /**
+     * The active cells at each vertex of a triangulation, with the cells
+     * at a hanging vertex of their faces and (3D) edges: what
+     * GridTools::vertex_to_cell_map() gives, as active cell indices in one
+     * array (its vector of std::set was a tenth of a 3D set-up).
+     */
+    template <int dim>
+    class VertexToCells
+    {
+    public:
+      explicit VertexToCells(const Triangulation<dim> &tria)
+      {
+        start.assign(tria.n_vertices() + 1, 0);
+        visit(tria, [this](const unsigned int v, const unsigned int) {
+          ++start[v + 1];
+        });
+        for (unsigned int v = 0; v < tria.n_vertices(); ++v)
+          start[v + 1] += start[v];
+        std::vector<unsigned int> next(start.begin(), start.end() - 1);
+        entries.resize(start.back());
+        visit(tria, [&](const unsigned int v, const unsigned int c) {
+          entries[next[v]++] = c;
+        });
+      }
+
+      /// The cells at vertex @p v (a cell may appear more than once).
+      ArrayView<const unsigned int>
+      cells(const unsigned int v) const
+      {
+        return {entries.data() + start[v], start[v + 1] - start[v]};
+      }
+
+    private:
+      template <typename Emit>
+      static void
+      visit(const Triangulation<dim> &tria, const Emit &emit)
+      {
+        for (const auto &cell : tria.active_cell_iterators())
+          for (const unsigned int v : cell->vertex_indices())
+            emit(cell->vertex_index(v), cell->active_cell_index());
+        // The serial check: p::d::Triangulation's own is collective.
+        if (!tria.Triangulation<dim>::has_hanging_nodes())
+          return;
+        for (const auto &cell : tria.active_cell_iterators())
+          {
+            for (const unsigned int f : cell->face_indices())
+              if (!cell->at_boundary(f) && cell->neighbor(f)->is_active())
+                for (unsigned int j = 0; j < cell->face(f)->n_vertices(); ++j)
+                  emit(cell->face(f)->vertex_index(j),
+                       cell->neighbor(f)->active_cell_index());
+            if constexpr (dim == 3)
+              for (unsigned int l = 0; l < cell->n_lines(); ++l)
+                if (cell->line(l)->has_children())
+                  emit(cell->line(l)->child(0)->vertex_index(1),
+                       cell->active_cell_index());
+          }
+      }
+
+      std::vector<unsigned int> start, entries;
+    };
+  } // namespace
   template <int dim>
   CellTable<dim>::~CellTable()
   {
@@ -96,9 +159,18 @@ namespace impm
         // Cartesian cells: vertex 0 is the lower corner.
         lower[c]   = cell->vertex(0);
         centres[c] = cell->center();
+        // TriaAccessor::extent_in_direction() (the longest of the cell's
+        // edges along d) from the vertices: the edges' other coordinates
+        // agree to round-off, far below what their length resolves.
         for (unsigned int d = 0; d < dim; ++d)
-          extents[c][d] = cell->extent_in_direction(d);
+          for (unsigned int v = 0; v < (1u << dim); ++v)
+            if (((v >> d) & 1) == 0)
+              extents[c][d] =
+                std::max(extents[c][d],
+                         std::abs(cell->vertex(v | (1u << d))[d] -
+                                  cell->vertex(v)[d]));
       }
+    faces.reserve(2 * dim * (owned_cells.size() + ghost_cells.size()));
     for (unsigned int c = 0; c < n; ++c)
       {
         face_start[c] = faces.size();
@@ -197,7 +269,7 @@ namespace impm
 
     // Cells sharing a vertex: a box cell's box neighbours, a solid cell's
     // box cells.
-    const auto vertex_to_cells = GridTools::vertex_to_cell_map(tria);
+    const VertexToCells vertex_to_cells(tria);
     vertex_neighbor_start.assign(n + 1, 0);
     vertex_neighbors.clear();
     contact_start.assign(n + 1, 0);
@@ -212,9 +284,10 @@ namespace impm
         list.clear();
         list.push_back(c);
         for (const unsigned int v : cells[c]->vertex_indices())
-          for (const auto &other : vertex_to_cells[cells[c]->vertex_index(v)])
-            if (relevant[other->active_cell_index()])
-              list.push_back(other->active_cell_index());
+          for (const unsigned int other :
+               vertex_to_cells.cells(cells[c]->vertex_index(v)))
+            if (relevant[other])
+              list.push_back(other);
         std::sort(list.begin() + 1, list.end());
         list.erase(std::unique(list.begin() + 1, list.end()), list.end());
         list.erase(std::remove(list.begin() + 1, list.end(), c), list.end());
