@@ -31,7 +31,6 @@
 #include <numeric>
 #include <sstream>
 
-#include <zlib.h>
 
 namespace impm
 {

@@ -182,16 +182,12 @@ namespace impm
         }
       const std::vector<std::string> names = point_scalar_names<dim>();
 
-      out
-        << "<?xml version=\"1.0\" ?> \n"
-        << "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
-           "compressor=\"vtkZLibDataCompressor\" byte_order=\"LittleEndian\">\n"
-        << "<UnstructuredGrid>\n"
-        << "<Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n
-        << "\" >\n"
-        << "  <Points>\n"
-        << "    <DataArray type=\"Float32\" NumberOfComponents=\"3\" "
-           "format=\"binary\">\n";
+      write_header(out);
+      out << "<Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n
+          << "\" >\n"
+          << "  <Points>\n"
+          << "    <DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+             "format=\"binary\">\n";
       write_compressed_array(out, location);
       out << "    </DataArray>\n  </Points>\n\n  <Cells>\n"
           << "    <DataArray type=\"Int32\" Name=\"connectivity\" "
