@@ -43,11 +43,12 @@ namespace impm
       "0",
       Patterns::Integer(-30, 11),
       "The level the cells away from the surface (or material) coarsen to: "
-      "0 keeps them at Cell size; a negative level lets the cells without "
-      "material (the air) coarsen beyond it, to cells of edge Cell size x "
-      "2^-Minimum level, at most to the forest's trees (a lower value means "
-      "the trees), wherever such a cell lies whole inside the box. The "
-      "material's cells stay at Cell size at least. Inside Grid/Static "
+      "0 keeps them at Cell size; a negative level lets them coarsen beyond "
+      "it, to cells of edge Cell size x 2^-Minimum level, at most to the "
+      "forest's trees (a lower value means the trees), wherever such a cell "
+      "lies whole inside the box: the air and the deep water with Criterion "
+      "= free surface, the cells without points with Criterion = material "
+      "(a solid's cells stay at Cell size at least). Inside Grid/Static "
       "refinement/Region the static Levels hold instead.");
     prm.declare_entry(
       "Criterion",
@@ -218,16 +219,16 @@ namespace impm
     // adaptation necessary: p4est's refinement costs about 5 us per cell of
     // the whole grid, so flags farther out wait for the next one. At the
     // set-up, the coarsening below Cell size is needed too.
-    // Below Cell size only cells without material coarsen (coarse air),
-    // and only into a parent within the box, so that a cell never
-    // straddles the box's faces (BackgroundGrid::is_solid()). The deep
-    // water stays at Cell size: a hanging face across the hydrostatic
-    // gradient gives the two-point flux of the pressure problem an error of
-    // order rho g h (doc/adaptivity_and_parallel.md, "Coarse air").
-    const auto coarse_air = [&](const auto &cell, const unsigned int c) {
-      return points.handler.n_particles_in_cell(cell) == 0 &&
-             (criterion == Criterion::material ||
-              level_set.type[c] != CellType::fluid) &&
+    // Below Cell size the cells away from the surface coarsen, the air and
+    // the deep water (with Criterion = material only cells without points:
+    // merging a solid's points would average its deformation), and only
+    // into a parent within the box, so that a cell never straddles the
+    // box's faces (BackgroundGrid::is_solid()). The deep water's hanging
+    // nodes beside the walls need iMPM's wall-free divergence
+    // (doc/adaptivity_and_parallel.md, "Coarse air and deep water").
+    const auto coarsens_below_cell_size = [&](const auto &cell) {
+      return (criterion == Criterion::free_surface ||
+              points.handler.n_particles_in_cell(cell) == 0) &&
              grid.in_box(cell->parent());
     };
     bool needed = false;
@@ -253,7 +254,7 @@ namespace impm
           }
         else if (level > minimum_level &&
                  distance[c] > (band_width + 1) * 2 * h &&
-                 (level > 0 || coarse_air(cell, c)))
+                 (level > 0 || coarsens_below_cell_size(cell)))
           {
             cell->set_coarsen_flag();
             needed = needed || (initial && level <= 0);

@@ -325,6 +325,15 @@ namespace impm
     local_hanging_node_constraints.reinit(hanging_node_constraints,
                                           partitioner);
     local_velocity_constraints.reinit(velocity_constraints, partitioner);
+    AffineConstraints<double> wall_constraints(locally_relevant_dofs);
+    for (const auto &line : velocity_constraints.get_lines())
+      if (line.entries.empty())
+        {
+          wall_constraints.add_line(line.index);
+          wall_constraints.set_inhomogeneity(line.index, line.inhomogeneity);
+        }
+    wall_constraints.close();
+    local_wall_constraints.reinit(wall_constraints, partitioner);
 
     types::global_cell_index box_cells = 0;
     for (const auto &cell : triangulation->active_cell_iterators())

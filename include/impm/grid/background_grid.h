@@ -230,10 +230,14 @@ namespace impm
     AffineConstraints<double> hanging_node_constraints;
     /// Hanging nodes and the velocity conditions of the walls.
     AffineConstraints<double> velocity_constraints;
-    /// The two in the nodal vectors' local storage: the per-step
-    /// distribute() calls go through these (NodalConstraints).
+    /// The three in the nodal vectors' local storage: the per-step
+    /// distribute() calls go through these (NodalConstraints). The wall
+    /// constraints are the lines of velocity_constraints that set a value
+    /// (the walls' components, hanging ones on a wall included), without
+    /// the hanging nodes' interpolation.
     NodalConstraints local_hanging_node_constraints;
     NodalConstraints local_velocity_constraints;
+    NodalConstraints local_wall_constraints;
     /// local_dof[v][c]: cell-local dof of vertex v, component c.
     std::array<std::array<unsigned int, dim>, vertices_per_cell> local_dof;
   };

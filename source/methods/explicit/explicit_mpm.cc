@@ -204,7 +204,9 @@ namespace impm
 
   template <int dim>
   void
-  ExplicitMPM<dim>::update_grid(const double dt, const double time)
+  ExplicitMPM<dim>::update_grid(const double dt,
+                                const double time,
+                                Vector      *wall_free_hanging)
   {
     PhaseTimer   phase(timer, "grid update");
     unsigned int n_bad = 0;
@@ -250,6 +252,16 @@ namespace impm
       }
     velocity_old.zero_out_ghost_values();
     velocity_new.zero_out_ghost_values();
+    if (wall_free_hanging != nullptr)
+      {
+        Vector &v = *wall_free_hanging;
+        v.zero_out_ghost_values();
+        for (unsigned int a = 0; a < n_active_owned; ++a)
+          v.local_element(active[a]) = velocity_new.local_element(active[a]);
+        grid.local_hanging_node_constraints.distribute(v);
+        grid.local_wall_constraints.distribute(v);
+        v.update_ghost_values();
+      }
     grid.local_hanging_node_constraints.distribute(velocity_old);
     grid.local_velocity_constraints.distribute(velocity_new);
     velocity_old.update_ghost_values();

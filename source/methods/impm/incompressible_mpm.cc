@@ -143,7 +143,8 @@ namespace impm
     gradient.reinit(mpm.mass);
     weight.reinit(mpm.mass);
     fluid_node.reinit(mpm.mass);
-    for (Vector *field : {&gradient, &weight, &fluid_node})
+    velocity_star.reinit(mpm.mass);
+    for (Vector *field : {&gradient, &weight, &fluid_node, &velocity_star})
       if (std::find(mpm.nodal_fields.begin(), mpm.nodal_fields.end(), field) ==
           mpm.nodal_fields.end())
         mpm.nodal_fields.push_back(field);
@@ -199,7 +200,9 @@ namespace impm
       PhaseTimer phase(mpm.timer, "time step");
       dt = choose_time_step();
     }
-    mpm.update_grid(dt, time);
+    // The advected level set runs on uniform grids (no hanging nodes), and
+    // extrapolates v* itself below.
+    mpm.update_grid(dt, time, advected_surface ? nullptr : &velocity_star);
     transfer_time += timer.wall_time();
 
     // 4: the pressure Poisson problem, laplacian p = (rho / dt) div v*.
@@ -208,7 +211,12 @@ namespace impm
     phase.emplace(mpm.timer, "pressure gradient");
     if (advected_surface) // fluid cells may have nodes without material
       extrapolate_velocity(false);
-    divergence_at_centres(mpm.velocity_new, divergence);
+    // A hanging node beside a wall reads its masters' v* from before the
+    // wall's condition: the wall's zero holds on the wall, it is not a ramp
+    // across the coarse neighbour (doc/incompressible_mpm.md, "Hanging
+    // nodes beside a wall").
+    divergence_at_centres(advected_surface ? mpm.velocity_new : velocity_star,
+                          divergence);
     laplacian.resize(divergence.size()); // read at the owned fluid cells
     for (const unsigned int c : level_set.owned_region)
       laplacian[c] = fluid.density / dt * divergence[c];

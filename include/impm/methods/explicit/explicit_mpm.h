@@ -113,9 +113,15 @@ namespace impm
     particle_to_grid(const bool forces                 = true,
                      const bool collect_time_step_sums = false);
 
-    /// Throws RunFailure when a nodal velocity is not finite.
+    /// Throws RunFailure when a nodal velocity is not finite. With
+    /// @p wall_free_hanging also that velocity with its hanging nodes
+    /// interpolated from their masters' values before the walls' conditions
+    /// (and then the walls' conditions), for iMPM's divergence
+    /// (doc/incompressible_mpm.md, "Hanging nodes beside a wall").
     void
-    update_grid(const double dt, const double time);
+    update_grid(const double dt,
+                const double time,
+                Vector      *wall_free_hanging = nullptr);
 
     /// FLIP velocity increment and position update in the new grid
     /// velocity; with @p with_stress (USL) also the stress update from it,

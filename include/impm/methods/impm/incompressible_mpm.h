@@ -206,6 +206,9 @@ namespace impm
     unsigned int        dof_cache_generation = 0;
     std::vector<double> divergence, laplacian;
     Vector              gradient, weight, fluid_node;
+    /// v* with the hanging nodes beside a wall interpolated from their
+    /// masters before the walls' conditions: the divergence's input.
+    Vector velocity_star;
 
     /// Zeroes @p field (one of mpm.nodal_fields, so zero outside the
     /// active region already) on the region and on the ghost entries.
