@@ -91,6 +91,7 @@ namespace impm
       {
         d.assign(n, infinity);
         layer.assign(n, 0);
+        candidate.assign(n, 0);
         region.clear();
         region_generation = table.generation;
       }
@@ -176,6 +177,74 @@ namespace impm
   }
 
   template <int dim>
+  template <typename Update>
+  unsigned long long
+  LevelSet<dim>::solve_to_fixed_point(const CellTable<dim> &table,
+                                      std::vector<double>  &f,
+                                      const Update         &update)
+  {
+    // A label-correcting iteration: the candidates next to a finite value
+    // first, in the region's order, then a candidate again whenever a face
+    // neighbour's value fell, so that the values spread from the known
+    // cells as a front. The sweeps over the whole region it replaces took 8
+    // (distance) and 16 (depth) passes on a graded grid (doc/performance.md).
+    std::vector<unsigned int> &queue = scratch_queue;
+    queue.clear();
+    for (const unsigned int k : owned_region)
+      if (candidate[k])
+        for (auto face = table.faces_begin(k); face != table.faces_end(k);
+             ++face)
+          if (face->neighbor >= 0 && std::isfinite(f[face->neighbor]))
+            {
+              queue.push_back(k), candidate[k] = 2;
+              break;
+            }
+    const auto wake_neighbours = [&](const unsigned int j) {
+      for (auto face = table.faces_begin(j); face != table.faces_end(j);
+           ++face)
+        if (face->neighbor >= 0 && candidate[face->neighbor] == 1)
+          {
+            queue.push_back(face->neighbor);
+            candidate[face->neighbor] = 2;
+          }
+    };
+    unsigned long long n_updates = 0;
+    std::vector<double> before;
+    while (true)
+      {
+        for (std::size_t i = 0; i < queue.size(); ++i)
+          {
+            const unsigned int k = queue[i];
+            candidate[k]         = 1;
+            ++n_updates;
+            const double v = update(k);
+            if (v < f[k])
+              {
+                f[k] = v;
+                wake_neighbours(k);
+              }
+          }
+        queue.clear();
+        // Other ranks' values arrive through the ghosts; a ghost whose
+        // value fell wakes its owned neighbours.
+        if (Utilities::MPI::n_mpi_processes(table.communicator) == 1)
+          break;
+        before.resize(table.ghost_cells.size());
+        for (std::size_t i = 0; i < table.ghost_cells.size(); ++i)
+          before[i] = f[table.ghost_cells[i]];
+        table.exchange_to_ghosts(f);
+        for (std::size_t i = 0; i < table.ghost_cells.size(); ++i)
+          if (f[table.ghost_cells[i]] < before[i])
+            wake_neighbours(table.ghost_cells[i]);
+        if (!Utilities::MPI::logical_or(!queue.empty(), table.communicator))
+          break;
+      }
+    for (const unsigned int k : owned_region)
+      candidate[k] = 0;
+    return n_updates;
+  }
+
+  template <int dim>
   void
   LevelSet<dim>::compute(const CellTable<dim> &table,
                          MaterialPoints<dim>  &points)
@@ -239,29 +308,14 @@ namespace impm
           a_h[m++] = {a[e], h[e]};
       return m > 0 ? godunov_update<dim>(a_h, m) : infinity;
     };
-    std::vector<unsigned char> known(owned_region.size());
-    for (unsigned int i = 0; i < owned_region.size(); ++i)
-      known[i] = std::isfinite(d[owned_region[i]]);
     // To the fixed point, as the depth below (any order of the cells, so
-    // any partition, gives the same d).
-    for (bool changed = true; changed;)
-      {
-        changed = false;
-        for (unsigned int i = 0; i < owned_region.size(); ++i)
-          if (!known[i])
-            {
-              const unsigned int k = owned_region[i];
-              const double       v = upwind(k, d);
-              if (v < d[k])
-                {
-                  d[k]    = v;
-                  changed = true;
-                }
-            }
-        table.exchange_to_ghosts(d);
-        ++n_distance_sweeps;
-        changed = Utilities::MPI::logical_or(changed, table.communicator);
-      }
+    // any partition, gives the same d): the cells not yet known, updated
+    // from a queue of those whose neighbours changed.
+    for (const unsigned int k : owned_region)
+      if (!std::isfinite(d[k]))
+        candidate[k] = 1;
+    n_distance_updates += solve_to_fixed_point(
+      table, d, [&](const unsigned int k) { return upwind(k, d); });
 
     // 2. Depth u = -psi into the covering set {d < r}: fixed outside it,
     //    swept inwards (forward and backward orders alternate).
@@ -280,31 +334,17 @@ namespace impm
     // body: beyond depth_limit the sweeps stop (on a graded grid in
     // Morton order they took 26 sweeps to the bottom of a dam break).
     const double u_max = r + depth_limit * 2 * r;
-    // Sweeps to the fixed point: the depth is then the same for any
-    // order of the cells, so on any partition of them (a fixed count of
-    // sweeps left the deep cells' depth to the partition's shape).
-    for (unsigned int sweep = 0;; ++sweep)
-      {
-        const unsigned int n_owned = owned_region.size();
-        bool               changed = false;
-        for (unsigned int i = 0; i < n_owned; ++i)
-          {
-            const unsigned int k =
-              owned_region[sweep % 2 == 0 ? i : n_owned - 1 - i];
-            if (!(d[k] < r))
-              continue;
-            const double v = upwind(k, u);
-            if (v < u[k] && v <= u_max)
-              {
-                u[k]    = v;
-                changed = true;
-              }
-          }
-        table.exchange_to_ghosts(u);
-        ++n_depth_sweeps;
-        if (!Utilities::MPI::logical_or(changed, table.communicator))
-          break;
-      }
+    // To the fixed point: the depth is then the same for any order of the
+    // cells, so on any partition of them (a fixed count of sweeps left the
+    // deep cells' depth to the partition's shape).
+    for (const unsigned int k : owned_region)
+      if (d[k] < r)
+        candidate[k] = 1;
+    n_depth_updates +=
+      solve_to_fixed_point(table, u, [&](const unsigned int k) {
+        const double v = upwind(k, u);
+        return v <= u_max ? v : infinity;
+      });
 
     // 3. phi = psi + r; cells the band did not reach lie at least
     //    depth_limit deep (phi = r - u_max). The

@@ -83,17 +83,30 @@ namespace impm
     std::vector<double>   phi;
     std::vector<CellType> type;
 
-    /// Calls of compute(), and the sweeps of the distance d and of the
-    /// depth u they made (each sweeps to the fixed point).
-    unsigned long long n_computes = 0, n_distance_sweeps = 0,
-                       n_depth_sweeps = 0;
+    /// Calls of compute(), and the cell updates of the distance d and of
+    /// the depth u they made (each to the fixed point).
+    unsigned long long n_computes = 0, n_distance_updates = 0,
+                       n_depth_updates = 0;
 
   private:
+    /// Lowers @p f at the candidate cells to f = min(f, update(k)) until
+    /// nothing changes on any rank (collective), the ghosts included;
+    /// returns the number of updates made here.
+    template <typename Update>
+    unsigned long long
+    solve_to_fixed_point(const CellTable<dim> &table,
+                         std::vector<double>  &f,
+                         const Update         &update);
+
     /// The distance d and the depth u of compute(), the layer numbers of
     /// update_region() (scratch, reset on the last region only), and the
     /// grid generation each was last filled for.
     std::vector<double>        d, u;
     std::vector<unsigned char> layer;
+    /// The cells solve_to_fixed_point() may update (1) and those in its
+    /// queue (2); 0 elsewhere between calls.
+    std::vector<unsigned char> candidate;
+    std::vector<unsigned int>  scratch_queue;
     unsigned int               region_generation = ~0u;
     unsigned int               fill_generation   = ~0u;
     /// Half the finest cell edge over all ranks, for the table generation

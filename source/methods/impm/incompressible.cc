@@ -155,12 +155,12 @@ namespace impm
           << " times and recomputed on kept aggregates " << pp.n_recomputes
           << " times; level set "
           << level_set_wall * per_cell << " us per fluid cell ("
-          << static_cast<double>(impm.level_set.n_distance_sweeps) /
+          << static_cast<double>(impm.level_set.n_distance_updates) /
                std::max(impm.level_set.n_computes, 1ull)
           << " distance and "
-          << static_cast<double>(impm.level_set.n_depth_sweeps) /
+          << static_cast<double>(impm.level_set.n_depth_updates) /
                std::max(impm.level_set.n_computes, 1ull)
-          << " depth sweeps per call); "
+          << " depth cell updates per call); "
           << std::setprecision(2)
           << 100 * (assembly + setup + cg) /
                std::max(stepping_wall_time, 1e-300)
