@@ -170,6 +170,13 @@ namespace impm
                          std::abs(cell->vertex(v | (1u << d))[d] -
                                   cell->vertex(v)[d]));
       }
+    // A neighbour's extent: the table's own where it has one (deal.II's
+    // extent_in_direction() measures edges, 4.5 % of a 3D adaptation);
+    // an artificial neighbour of a ghost cell has none.
+    const auto extent_of = [&](const auto &neighbor, const unsigned int d) {
+      const unsigned int k = neighbor->active_cell_index();
+      return relevant[k] ? extents[k][d] : neighbor->extent_in_direction(d);
+    };
     faces.reserve(2 * dim * (owned_cells.size() + ghost_cells.size()));
     for (unsigned int c = 0; c < n; ++c)
       {
@@ -215,7 +222,7 @@ namespace impm
                       double             sub_area = 1;
                       for (unsigned int e = 0; e < dim; ++e)
                         if (e != d)
-                          sub_area *= child->extent_in_direction(e);
+                          sub_area *= extent_of(child, e);
                       faces.push_back(
                         {static_cast<int>(k),
                          static_cast<unsigned char>(d),
@@ -223,7 +230,7 @@ namespace impm
                          0,
                          2,
                          sub_area,
-                         0.5 * (extents[c][d] + child->extent_in_direction(d)),
+                         0.5 * (extents[c][d] + extent_of(child, d)),
                          group_begin,
                          group_end});
                     }
@@ -260,7 +267,7 @@ namespace impm
                static_cast<unsigned char>(
                  neighbor->level() < cell->level() ? 1 : 0),
                area, // a coarser neighbour: this cell's face is the subface
-               0.5 * (extents[c][d] + neighbor->extent_in_direction(d)),
+               0.5 * (extents[c][d] + extent_of(neighbor, d)),
                group_begin,
                group_end});
           }
