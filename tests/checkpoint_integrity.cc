@@ -23,7 +23,9 @@
 // 3. The values of state.txt are checked even when the manifest matches
 //    (it is rewritten for the edited state.txt): time nan, 1e300 (beyond
 //    End time) or -1, step -5, 2.5 or 1e300 are InputErrors naming the
-//    folder and the entry; the SavedState getters on their own too.
+//    folder and the entry, and so is a count of cell fields that the
+//    forest's data file does not hold (2 for iMPM's 3); the SavedState
+//    getters on their own too.
 // 4. A checkpoint of the format before the manifest (impm-checkpoint 2) is
 //    an InputError that says so.
 // The messages are printed with their numbers (sizes, checksums) masked:
@@ -462,6 +464,7 @@ main(int argc, char **argv)
          {"step", "n step 1 1e300"},
          {"n_removed", "n n_removed 1 inf"},
          {"n_cell_fields", "n n_cell_fields 1 -5"},
+         {"n_cell_fields", "n n_cell_fields 1 2"},
          {"dt", "n dt 2 0.01 0.02"}})
     {
       const std::string folder = "values";

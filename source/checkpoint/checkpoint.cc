@@ -8,12 +8,14 @@
 #include <impm/core/parameter_tools.h>
 #include <impm/core/phase_timer.h>
 #include <impm/core/file_tools.h>
+#include <impm/grid/cell_field_transfer.h>
 
 #include <boost/archive/text_iarchive.hpp>
 #include <boost/archive/text_oarchive.hpp>
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -26,8 +28,9 @@ namespace impm
 {
   namespace
   {
-    // 3: with manifest.txt (the sizes and checksums of the files).
-    const char *const format_tag = "impm-checkpoint 3";
+    // 3: with manifest.txt (the sizes and checksums of the files); 4: the
+    // cell fields by deal.II's CellDataTransfer.
+    const char *const format_tag = "impm-checkpoint 4";
 
     /// The names of the checkpoint folders, newest first.
     const char *const folders[] = {"checkpoint", "checkpoint.prev"};
@@ -288,6 +291,36 @@ namespace impm
                        " (its checksum matched the manifest: was it written "
                        "by another version of impm or deal.II?)");
     }
+
+    /// The forest's fixed-size data file begins with deal.II's cumulative
+    /// sizes of what each cell holds: its refinement status, then the data
+    /// attached in the order of registration (here the cell fields alone;
+    /// the points are variable-size data). An InputError unless the cell
+    /// fields' entry holds @p n_fields fields.
+    template <int dim>
+    void
+    check_fixed_data_size(const std::string  &folder,
+                          const MPI_Comm      comm,
+                          const unsigned int  n_fields)
+    {
+      const std::string file = folder + "/triangulation_fixed.data";
+      std::array<unsigned int, 2> sizes{{0, 0}};
+      if (Utilities::MPI::this_mpi_process(comm) == 0)
+        {
+          std::ifstream in(file, std::ios::binary);
+          if (!in.read(reinterpret_cast<char *>(sizes.data()), sizeof(sizes)))
+            sizes = {{0, 0}};
+        }
+      sizes = Utilities::MPI::broadcast(comm, sizes, 0);
+      const std::size_t expected =
+        CellFieldTransfer<dim>::bytes_per_cell(n_fields);
+      if (sizes[1] < sizes[0] || sizes[1] - sizes[0] != expected)
+        throw InputError("the checkpoint file " + file + " holds " +
+                         std::to_string(sizes[1] - sizes[0]) +
+                         " bytes of cell fields per cell, but state.txt has " +
+                         std::to_string(n_fields) + " cell fields (" +
+                         std::to_string(expected) + " bytes).");
+    }
   } // namespace
 
   template <int dim>
@@ -360,18 +393,8 @@ namespace impm
     Assert(tria != nullptr, ExcInternalError());
     points.handler.prepare_for_serialization();
     const auto &fields = contents.cell_fields;
-    if (!fields.empty())
-      tria->register_data_attach(
-        [&fields](const typename Triangulation<dim>::cell_iterator &cell,
-                  const typename Triangulation<dim>::CellStatus) {
-          std::vector<char> buffer(fields.size() * sizeof(double));
-          for (unsigned int f = 0; f < fields.size(); ++f)
-            std::memcpy(buffer.data() + f * sizeof(double),
-                        &fields[f][cell->active_cell_index()],
-                        sizeof(double));
-          return buffer;
-        },
-        /*returns_variable_size_data=*/false);
+    CellFieldTransfer<dim> field_transfer(*tria);
+    field_transfer.prepare_for_serialization(fields);
     tria->save(temporary + "/triangulation");
 
     // The handler's own counters (next free id, ...), boost-serialized as
@@ -531,48 +554,16 @@ namespace impm
     });
     points.handler.update_cached_numbers();
 
-    std::vector<std::vector<double>> fields(
-      n_cell_fields, std::vector<double>(tria->n_active_cells(), 0.));
+    std::vector<std::vector<double>> fields(n_cell_fields);
     if (n_cell_fields > 0)
       {
-        // As ParticleHandler::deserialize() does: register again to get the
-        // handle the data was saved with.
-        const unsigned int handle = tria->register_data_attach(
-          [](const typename Triangulation<dim>::cell_iterator &,
-             const typename Triangulation<dim>::CellStatus) {
-            return std::vector<char>();
-          },
-          /*returns_variable_size_data=*/false);
-        // A cell whose data has another size than the n_cell_fields of
-        // state.txt: counted, not copied (a Release build has no Assert),
-        // and an InputError on every rank after the unpacking.
-        std::size_t bad_size = 0, n_bad = 0;
-        tria->notify_ready_to_unpack(
-          handle,
-          [&fields, &bad_size, &n_bad](
-            const typename Triangulation<dim>::cell_iterator &cell,
-            const typename Triangulation<dim>::CellStatus,
-            const boost::iterator_range<std::vector<char>::const_iterator>
-              &data) {
-            if (std::size_t(data.size()) != fields.size() * sizeof(double))
-              {
-                bad_size = data.size();
-                ++n_bad;
-                return;
-              }
-            for (unsigned int f = 0; f < fields.size(); ++f)
-              std::memcpy(&fields[f][cell->active_cell_index()],
-                          &*data.begin() + f * sizeof(double),
-                          sizeof(double));
-          });
-        bad_size = Utilities::MPI::max(bad_size, comm);
-        if (Utilities::MPI::sum(n_bad, comm) > 0)
-          throw InputError(
-            "the checkpoint file " + resumed_from +
-            "/triangulation_fixed.data holds " + std::to_string(bad_size) +
-            " bytes per cell, but state.txt has " +
-            std::to_string(fields.size()) + " cell fields (" +
-            std::to_string(fields.size() * sizeof(double)) + " bytes).");
+        // The forest's fixed-size data must hold as many cell fields as
+        // state.txt says (both pass their checksums, but the manifest may
+        // have been rewritten): an InputError, not a read beyond a cell's
+        // data.
+        check_fixed_data_size<dim>(resumed_from, comm, n_cell_fields);
+        CellFieldTransfer<dim> field_transfer(*tria);
+        field_transfer.deserialize(fields);
         cells.update(grid);
         for (auto &field : fields)
           cells.exchange_to_ghosts(field);

@@ -3,11 +3,11 @@
 #include <deal.II/distributed/tria.h>
 
 #include <impm/grid/adaptive_refinement.h>
+#include <impm/grid/cell_field_transfer.h>
 #include <impm/core/exceptions.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <deque>
 #include <limits>
 #include <map>
@@ -283,65 +283,18 @@ namespace impm
       {
         auto &tria = dynamic_cast<parallel::distributed::Triangulation<dim> &>(
           grid.get_triangulation());
-        using cell_iterator = typename Triangulation<dim>::cell_iterator;
-        using CellStatus    = typename Triangulation<dim>::CellStatus;
         // One pass of p4est with the points and the cell fields moved
         // along; again while a solid cell is coarser than the box cells it
         // touches (the flags of other ranks' cells arrive only now).
         const auto execute_flags = [&]() {
-          const unsigned int n_fields = transferred_fields.size();
-
-          unsigned int handle = numbers::invalid_unsigned_int;
-          if (n_fields > 0)
-            handle = tria.register_data_attach(
-              [&](const cell_iterator &cell, const CellStatus status) {
-                std::vector<double> values(n_fields, 0.);
-                for (unsigned int f = 0; f < n_fields; ++f)
-                  {
-                    const std::vector<double> &field = *transferred_fields[f];
-                    if (status == Triangulation<dim>::CELL_COARSEN)
-                      {
-                        for (const auto &child : cell->child_iterators())
-                          values[f] += field[child->active_cell_index()];
-                        values[f] /= cell->n_children();
-                      }
-                    else
-                      values[f] = field[cell->active_cell_index()];
-                  }
-                std::vector<char> buffer(n_fields * sizeof(double));
-                std::memcpy(buffer.data(), values.data(), buffer.size());
-                return buffer;
-              },
-              /*returns_variable_size_data=*/false);
-
+          CellFieldTransfer<dim> field_transfer(tria);
+          field_transfer.prepare_for_coarsening_and_refinement(
+            transferred_fields);
           points.handler.prepare_for_coarsening_and_refinement();
           tria.execute_coarsening_and_refinement(); // also repartitions
           points.handler.unpack_after_coarsening_and_refinement();
 
-          if (n_fields > 0)
-            {
-              for (auto *field : transferred_fields)
-                field->assign(tria.n_active_cells(), 0.);
-              tria.notify_ready_to_unpack(
-                handle,
-                [&](const cell_iterator &cell,
-                    const CellStatus     status,
-                    const boost::iterator_range<std::vector<char>::const_iterator>
-                      &data) {
-                  std::vector<double> values(n_fields);
-                  std::memcpy(values.data(),
-                              &*data.begin(),
-                              n_fields * sizeof(double));
-                  for (unsigned int f = 0; f < n_fields; ++f)
-                    if (status == Triangulation<dim>::CELL_REFINE)
-                      for (const auto &child : cell->child_iterators())
-                        (*transferred_fields[f])[child->active_cell_index()] =
-                          values[f];
-                    else
-                      (*transferred_fields[f])[cell->active_cell_index()] =
-                        values[f];
-                });
-            }
+          field_transfer.unpack();
         };
         execute_flags();
         grid.refine_solid_cells(table, execute_flags);

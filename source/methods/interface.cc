@@ -1,4 +1,4 @@
-#include <impm/methods/explicit/explicit_solid.h>
+#include <impm/methods/explicit/explicit_method.h>
 #include <impm/methods/impm/incompressible.h>
 #include <impm/methods/interface.h>
 #include <impm/methods/wcmpm/weakly_compressible.h>
@@ -21,7 +21,7 @@ namespace impm
       switch (method)
         {
           case Method::explicit_mpm:
-            return std::make_unique<ExplicitSolid<dim>>(scene);
+            return std::make_unique<Explicit<dim>>(scene);
           case Method::WCMPM:
             return std::make_unique<WeaklyCompressible<dim>>(scene);
           case Method::iMPM:

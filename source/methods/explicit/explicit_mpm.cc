@@ -3,7 +3,7 @@
 #include <deal.II/lac/vector.h>
 
 #include <impm/core/exceptions.h>
-#include <impm/methods/explicit/explicit_mpm.h>
+#include <impm/methods/explicit/explicit_mpm.templates.h>
 #include <impm/particles/particle_properties.h>
 #include <impm/core/phase_timer.h>
 #include <impm/methods/explicit/deformed_cell.h>
@@ -277,7 +277,6 @@ namespace impm
     // USL's stress update is timed with the G2P pass it is part of.
     PhaseTimer phase(timer, "G2P");
     using Props = ParticleProperties<dim>;
-    Q1Shape<dim>    shape;
     InvertedVolumes inverted;
     if (locate)
       leaving.clear();
@@ -286,88 +285,43 @@ namespace impm
       wall[f] = grid.boundary_types[f] != BoundaryType::free &&
                 grid.boundary_types[f] != BoundaryType::open;
 
-    for (const unsigned int c : occupied)
-      {
-        const auto &cell      = cells.cells[c];
-        const auto &ld        = cell_dofs[c];
-        const auto  inverse_h = inverse_extents(c);
-        const auto  v_new     = cell_values(velocity_new, ld);
-        auto        dv        = cell_values(velocity_old, ld);
-        for (unsigned int a = 0; a < dim; ++a)
-          for (unsigned int v = 0; v < n_vertices; ++v)
-            dv[a][v] = v_new[a][v] - dv[a][v];
-
-        const auto range = points.handler.particles_in_cell(cell);
-        for (auto it = range.begin(); it != range.end(); ++it)
-          {
-            auto          &particle = *it;
-            double        *props    = particle.get_properties().data();
-            Tensor<1, dim> increment, grid_velocity;
-            Tensor<2, dim> velocity_gradient;
-            if (gimp != nullptr)
-              {
-                evaluate_gimp(c, particle);
-                for (unsigned int k = 0; k < gimp_weights.n; ++k)
-                  for (unsigned int a = 0; a < dim; ++a)
-                    {
-                      const auto   i = gimp_weights.dofs[k][a];
-                      const double v = velocity_new(i);
-                      grid_velocity[a] += gimp_weights.value[k] * v;
-                      increment[a] +=
-                        gimp_weights.value[k] * (v - velocity_old(i));
-                      if (with_stress)
-                        for (unsigned int b = 0; b < dim; ++b)
-                          velocity_gradient[a][b] +=
-                            v * gimp_weights.gradient[k][b];
-                    }
-              }
-            else
-              {
-                shape.evaluate(particle.get_reference_location(), inverse_h);
-                for (unsigned int a = 0; a < dim; ++a)
-                  for (unsigned int v = 0; v < n_vertices; ++v)
-                    {
-                      increment[a] += shape.value[v] * dv[a][v];
-                      grid_velocity[a] += shape.value[v] * v_new[a][v];
-                    }
-                if (with_stress)
-                  for (unsigned int a = 0; a < dim; ++a)
-                    for (unsigned int b = 0; b < dim; ++b)
-                      for (unsigned int v = 0; v < n_vertices; ++v)
-                        velocity_gradient[a][b] +=
-                          v_new[a][v] * shape.gradient[b][v];
-              }
-            // USL: the stress from the new grid velocity with the shape
-            // functions N^n of the step's start, before the point moves.
-            if (with_stress)
-              update_particle_stress(props,
-                                     velocity_gradient,
-                                     dt,
-                                     particle.get_id(),
-                                     inverted);
-            // FLIP velocity and position in the new grid velocity (seed 1
-            // eq. 16-17; seed 2 eq. 9).
-            for (unsigned int a = 0; a < dim; ++a)
-              props[Props::velocity + a] += increment[a];
-            // A wall with a velocity condition is not crossed: a point
-            // near it may still step past it by a little, with GIMP (whose
-            // weights reach past the wall nodes) or a large CFL number.
-            Point<dim> x = particle.get_location() + dt * grid_velocity;
-            for (unsigned int d = 0; d < dim; ++d)
-              {
-                if (wall[2 * d] && x[d] < grid.lower_corner[d])
-                  x[d] = grid.lower_corner[d];
-                if (wall[2 * d + 1] && x[d] > grid.upper_corner[d])
-                  x[d] = grid.upper_corner[d];
-              }
-            particle.set_location(x);
-            if (locate &&
-                !MaterialPoints<dim>::locate_in_cell(particle,
-                                                     cells.lower[c],
-                                                     cells.extents[c]))
-              leaving.push_back(it);
-          }
-      }
+    const auto update = [&](const unsigned int          c,
+                            particle_iterator          &it,
+                            const PointGridValues<dim> &values) {
+      double *props = it->get_properties().data();
+      // USL: the stress from the new grid velocity with the shape
+      // functions N^n of the step's start, before the point moves.
+      if (with_stress)
+        update_particle_stress(
+          props, values.gradient, dt, it->get_id(), inverted);
+      // FLIP velocity and position in the new grid velocity (seed 1
+      // eq. 16-17; seed 2 eq. 9).
+      for (unsigned int a = 0; a < dim; ++a)
+        props[Props::velocity + a] += values.increment[a];
+      // A wall with a velocity condition is not crossed: a point near it
+      // may still step past it by a little, with GIMP (whose weights reach
+      // past the wall nodes) or a large CFL number.
+      Point<dim> x = it->get_location() + dt * values.velocity;
+      for (unsigned int d = 0; d < dim; ++d)
+        {
+          if (wall[2 * d] && x[d] < grid.lower_corner[d])
+            x[d] = grid.lower_corner[d];
+          if (wall[2 * d + 1] && x[d] > grid.upper_corner[d])
+            x[d] = grid.upper_corner[d];
+        }
+      it->set_location(x);
+      if (locate && !MaterialPoints<dim>::locate_in_cell(*it,
+                                                         cells.lower[c],
+                                                         cells.extents[c]))
+        leaving.push_back(it);
+    };
+    constexpr unsigned int moving = GridValues::value | GridValues::increment;
+    if (with_stress)
+      for_each_point<moving | GridValues::gradient>(velocity_new,
+                                                    &velocity_old,
+                                                    update);
+    else
+      for_each_point<moving>(velocity_new, &velocity_old, update);
     if (with_stress)
       check_volumes(inverted, dt);
   }
@@ -464,63 +418,25 @@ namespace impm
                                   const bool    locate)
   {
     PhaseTimer      phase(timer, "stress update");
-    Q1Shape<dim>    shape;
     InvertedVolumes inverted;
     if (locate)
       leaving.clear();
-
-    for (const unsigned int c : occupied)
-      {
-        const auto &cell      = cells.cells[c];
-        const auto &ld        = cell_dofs[c];
-        const auto  inverse_h = inverse_extents(c);
-        std::array<std::array<double, n_vertices>, dim> u_cell{};
-        if (moving_mesh_started)
-          u_cell = cell_values(displacement, ld);
-        const auto v_grid = cell_values(grid_velocity, ld);
-
-        const auto range = points.handler.particles_in_cell(cell);
-        for (auto it = range.begin(); it != range.end(); ++it)
-          {
-            auto          &particle = *it;
-            Tensor<2, dim> velocity_gradient;
-            if (gimp != nullptr)
-              {
-                evaluate_gimp(c, particle);
-                for (unsigned int k = 0; k < gimp_weights.n; ++k)
-                  for (unsigned int a = 0; a < dim; ++a)
-                    for (unsigned int b = 0; b < dim; ++b)
-                      velocity_gradient[a][b] +=
-                        grid_velocity(gimp_weights.dofs[k][a]) *
-                        gimp_weights.gradient[k][b];
-              }
-            else
-              {
-                // The reference location is that of the step's start (the
-                // sort comes last), so these are the shape functions N^n.
-                shape.evaluate(particle.get_reference_location(), inverse_h);
-                if (moving_mesh_started)
-                  internal::map_gradients_to_deformed_cell<dim, n_vertices>(
-                    shape.gradient,
-                    u_cell);
-                for (unsigned int a = 0; a < dim; ++a)
-                  for (unsigned int b = 0; b < dim; ++b)
-                    for (unsigned int v = 0; v < n_vertices; ++v)
-                      velocity_gradient[a][b] +=
-                        v_grid[a][v] * shape.gradient[b][v];
-              }
-            update_particle_stress(particle.get_properties().data(),
-                                   velocity_gradient,
-                                   dt,
-                                   particle.get_id(),
-                                   inverted);
-            if (locate &&
-                !MaterialPoints<dim>::locate_in_cell(particle,
-                                                     cells.lower[c],
-                                                     cells.extents[c]))
-              leaving.push_back(it);
-          }
-      }
+    for_each_point<GridValues::gradient>(
+      grid_velocity,
+      nullptr,
+      [&](const unsigned int          c,
+          particle_iterator          &it,
+          const PointGridValues<dim> &values) {
+        update_particle_stress(it->get_properties().data(),
+                               values.gradient,
+                               dt,
+                               it->get_id(),
+                               inverted);
+        if (locate && !MaterialPoints<dim>::locate_in_cell(*it,
+                                                           cells.lower[c],
+                                                           cells.extents[c]))
+          leaving.push_back(it);
+      });
     check_volumes(inverted, dt);
   }
 

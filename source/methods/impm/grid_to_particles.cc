@@ -5,6 +5,7 @@
 #include <deal.II/base/timer.h>
 
 #include <impm/core/exceptions.h>
+#include <impm/methods/explicit/explicit_mpm.templates.h>
 #include <impm/methods/impm/incompressible_mpm.h>
 #include <impm/particles/particle_properties.h>
 #include <impm/core/phase_timer.h>
@@ -123,11 +124,10 @@ namespace impm
   void
   IncompressibleMPM<dim>::grid_to_particles(const double dt)
   {
-    using Props                       = ParticleProperties<dim>;
-    constexpr unsigned int n_vertices = 1u << dim;
-    const bool             viscous    = fluid.viscosity > 0;
-    const double           chi        = pic_fraction;
-    Q1Shape<dim>           shape;
+    using Props             = ParticleProperties<dim>;
+    using particle_iterator = typename ExplicitMPM<dim>::particle_iterator;
+    const bool   viscous    = fluid.viscosity > 0;
+    const double chi        = pic_fraction;
 
     double largest_increment = 0; // |sum N (v^{n+1} - v^n)|^2
     double largest_move      = 0; // |x^{n+1} - x^n|_d / h_d, in cells
@@ -138,95 +138,59 @@ namespace impm
     for (unsigned int f = 0; f < 2 * dim; ++f)
       closed[f] = !pressure_problem.air_behind(f);
 
-    for (const unsigned int c : mpm.occupied_cells())
-      {
-        const auto             &cell = table.cells[c];
-        std::array<double, dim> inverse_h;
-        for (unsigned int d = 0; d < dim; ++d)
-          inverse_h[d] = 1. / table.extents[c][d];
-        std::array<std::array<double, dim>, n_vertices> v_new, dv;
-        for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-          for (unsigned int d = 0; d < dim; ++d)
-            {
-              const auto i     = cell_dofs[c][vertex][d];
-              v_new[vertex][d] = mpm.velocity_new(i);
-              dv[vertex][d]    = v_new[vertex][d] - mpm.velocity_old(i);
-            }
-        const double p_cell = level_set.type[c] == CellType::fluid
-                                ? pressure_problem.pressure[c]
-                                : 0.;
-        for (auto &particle : points.handler.particles_in_cell(cell))
-          {
-            ArrayView<double> props = particle.get_properties();
-            Tensor<1, dim>    v_grid, increment;
-            Tensor<2, dim>    velocity_gradient;
-            if (mpm.gimp != nullptr)
-              {
-                const auto &gimp_weights = mpm.evaluate_gimp(c, particle);
-                for (unsigned int k = 0; k < gimp_weights.n; ++k)
-                  for (unsigned int d = 0; d < dim; ++d)
-                    {
-                      const auto   i = gimp_weights.dofs[k][d];
-                      const double v = mpm.velocity_new(i);
-                      v_grid[d] += gimp_weights.value[k] * v;
-                      increment[d] +=
-                        gimp_weights.value[k] * (v - mpm.velocity_old(i));
-                      if (viscous)
-                        for (unsigned int e = 0; e < dim; ++e)
-                          velocity_gradient[d][e] +=
-                            v * gimp_weights.gradient[k][e];
-                    }
-              }
-            else
-              {
-                shape.evaluate(particle.get_reference_location(), inverse_h);
-                for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-                  for (unsigned int d = 0; d < dim; ++d)
-                    {
-                      v_grid[d] += shape.value[vertex] * v_new[vertex][d];
-                      increment[d] += shape.value[vertex] * dv[vertex][d];
-                      if (viscous)
-                        for (unsigned int e = 0; e < dim; ++e)
-                          velocity_gradient[d][e] +=
-                            v_new[vertex][d] * shape.gradient[e][vertex];
-                    }
-              }
-            // PIC/FLIP blend (eq. 54-55).
-            for (unsigned int d = 0; d < dim; ++d)
-              props[Props::velocity + d] =
-                chi * v_grid[d] +
-                (1 - chi) * (props[Props::velocity + d] + increment[d]);
-            largest_increment =
-              std::max(largest_increment, increment.norm_square());
+    const auto update = [&](const unsigned int          c,
+                            particle_iterator          &it,
+                            const PointGridValues<dim> &values) {
+      ArrayView<double> props = it->get_properties();
+      // PIC/FLIP blend (eq. 54-55).
+      for (unsigned int d = 0; d < dim; ++d)
+        props[Props::velocity + d] =
+          chi * values.velocity[d] +
+          (1 - chi) * (props[Props::velocity + d] + values.increment[d]);
+      largest_increment =
+        std::max(largest_increment, values.increment.norm_square());
 
-            // RK3-TVD in the (frozen) new grid velocity.
-            const Point<dim> x0 = particle.get_location();
-            const Point<dim> x1 = x0 + dt * v_grid;
-            const Point<dim> x2 =
-              0.75 * x0 + 0.25 * (x1 + dt * velocity_at(c, x1));
-            Point<dim> x =
-              (1. / 3.) * x0 + (2. / 3.) * (x2 + dt * velocity_at(c, x2));
-            for (unsigned int d = 0; d < dim; ++d)
-              {
-                if (closed[2 * d] && x[d] < grid.lower_corner[d])
-                  x[d] = grid.lower_corner[d];
-                if (closed[2 * d + 1] && x[d] > grid.upper_corner[d])
-                  x[d] = grid.upper_corner[d];
-              }
-            for (unsigned int d = 0; d < dim; ++d)
-              largest_move =
-                std::max(largest_move, std::abs(x[d] - x0[d]) * inverse_h[d]);
-            particle.set_location(x);
+      // RK3-TVD in the (frozen) new grid velocity.
+      const Point<dim> x0 = it->get_location();
+      const Point<dim> x1 = x0 + dt * values.velocity;
+      const Point<dim> x2 = 0.75 * x0 + 0.25 * (x1 + dt * velocity_at(c, x1));
+      Point<dim> x =
+        (1. / 3.) * x0 + (2. / 3.) * (x2 + dt * velocity_at(c, x2));
+      for (unsigned int d = 0; d < dim; ++d)
+        {
+          if (closed[2 * d] && x[d] < grid.lower_corner[d])
+            x[d] = grid.lower_corner[d];
+          if (closed[2 * d + 1] && x[d] > grid.upper_corner[d])
+            x[d] = grid.upper_corner[d];
+        }
+      for (unsigned int d = 0; d < dim; ++d)
+        largest_move = std::max(largest_move,
+                                std::abs(x[d] - x0[d]) *
+                                  (1. / table.extents[c][d]));
+      it->set_location(x);
 
-            // sigma = s - p I (eq. 24; only s enters the internal force).
-            SymmetricTensor<2, dim> sigma;
-            if (viscous)
-              sigma = fluid.deviatoric_stress(symmetrize(velocity_gradient));
-            for (unsigned int d = 0; d < dim; ++d)
-              sigma[d][d] -= p_cell;
-            write_symmetric_tensor(sigma, &props[Props::stress]);
-          }
-      }
+      // sigma = s - p I (eq. 24; only s enters the internal force), with
+      // the cell's pressure.
+      SymmetricTensor<2, dim> sigma;
+      if (viscous)
+        sigma = fluid.deviatoric_stress(symmetrize(values.gradient));
+      const double p_cell = level_set.type[c] == CellType::fluid
+                              ? pressure_problem.pressure[c]
+                              : 0.;
+      for (unsigned int d = 0; d < dim; ++d)
+        sigma[d][d] -= p_cell;
+      write_symmetric_tensor(sigma, &props[Props::stress]);
+    };
+    using GridValues          = typename ExplicitMPM<dim>::GridValues;
+    constexpr unsigned int moving = GridValues::value | GridValues::increment;
+    if (viscous)
+      mpm.template for_each_point<moving | GridValues::gradient>(
+        mpm.velocity_new, &mpm.velocity_old, update);
+    else
+      mpm.template for_each_point<moving>(mpm.velocity_new,
+                                          &mpm.velocity_old,
+                                          update);
+
     // The largest acceleration of a point in this step, pressure included:
     // the next step's advective limit uses it (at least |g|).
     largest_acceleration =

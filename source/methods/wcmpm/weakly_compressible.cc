@@ -7,12 +7,9 @@ namespace impm
   {
     template <int dim>
     WeaklyCompressible<dim>::WeaklyCompressible(const Scene<dim> &scene)
-        : Interface<dim>(scene)
+        : Explicit<dim>(scene)
         , fluid(dynamic_cast<const NewtonianFluid<dim> &>(scene.material))
-    {
-      if (scene.time_stepping.fixed_time_step == 0)
-        this->mpm.time_step_sums = &scene.time_stepping;
-    }
+    {}
 
     template <int dim>
     std::string
@@ -59,23 +56,14 @@ namespace impm
     double
     WeaklyCompressible<dim>::stable_time_step()
     {
-      const auto &scene = this->scene;
-      double      dt    = 0;
-      {
-        TimerOutput::Scope phase(scene.timer, "time step");
-        dt = scene.time_stepping.time_step(scene.grid,
-                                           scene.points,
-                                           scene.material,
-                                           this->mpm.moving_mesh_started ?
-                                             &this->mpm.displacement :
-                                             nullptr,
-                                           /*use_collected_sums=*/true);
-      }
+      // The acoustic wave's critical step, and the explicit viscous limit.
+      const auto  &scene = this->scene;
+      const double dt    = Explicit<dim>::stable_time_step();
       if (scene.time_stepping.fixed_time_step == 0)
-        dt = std::min(dt,
-                      scene.time_stepping.cfl_number *
-                        fluid.viscous_time_step(
-                          scene.adaptive.finest_cell_size(scene.grid)));
+        return std::min(dt,
+                        scene.time_stepping.cfl_number *
+                          fluid.viscous_time_step(
+                            scene.adaptive.finest_cell_size(scene.grid)));
       return dt;
     }
 
@@ -87,23 +75,14 @@ namespace impm
     {
       if (this->scene.points.gimp) // the node lattice, if the grid changed
         this->scene.update_cell_table();
-      return this->mpm.step(this->scene.time_stepping.scheme,
-                            choose_time_step,
-                            time);
-    }
-
-    template <int dim>
-    bool
-    WeaklyCompressible<dim>::uses_critical_time_step() const
-    {
-      return this->scene.time_stepping.fixed_time_step == 0;
+      return Explicit<dim>::step(choose_time_step, time);
     }
 
     template <int dim>
     void
     WeaklyCompressible<dim>::fill_state(SimulationState<dim> &state) const
     {
-      Interface<dim>::fill_state(state);
+      Explicit<dim>::fill_state(state);
       state.cells     = &this->scene.cells;
       state.level_set = &this->scene.level_set;
       state.pressure  = &cell_pressure;

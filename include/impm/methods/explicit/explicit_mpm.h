@@ -19,6 +19,19 @@ namespace impm
 {
   using namespace dealii;
 
+  /// What a grid-to-point pass reads of a nodal velocity field v at one
+  /// point p (ExplicitMPM::for_each_point()).
+  template <int dim>
+  struct PointGridValues
+  {
+    /// sum_I N_Ip v_I: the velocity the point moves with (seed 2 eq. 9).
+    Tensor<1, dim> velocity;
+    /// sum_I N_Ip (v_I - v_I^old): the FLIP increment (seed 1 eq. 16).
+    Tensor<1, dim> increment;
+    /// sum_I v_I (x) grad N_Ip: the velocity gradient (seed 2 eq. 27).
+    Tensor<2, dim> gradient;
+  };
+
   /**
    * The explicit MPM step of seed 2 section 2 (and seed 1 section 2); in the
    * update-stress-last scheme (USL):
@@ -43,7 +56,8 @@ namespace impm
   class ExplicitMPM
   {
   public:
-    using Vector = LinearAlgebra::distributed::Vector<double>;
+    using Vector            = LinearAlgebra::distributed::Vector<double>;
+    using particle_iterator = typename MaterialPoints<dim>::particle_iterator;
 
     ExplicitMPM(const BackgroundGrid<dim> &grid,
                 CellTable<dim>            &cells,
@@ -123,6 +137,31 @@ namespace impm
                 const double time,
                 Vector      *wall_free_hanging = nullptr);
 
+    /// The flags of for_each_point(): which of PointGridValues to compute.
+    struct GridValues
+    {
+      static constexpr unsigned int value     = 1;
+      static constexpr unsigned int increment = 2;
+      static constexpr unsigned int gradient  = 4;
+    };
+
+    /**
+     * The one grid-to-point loop of every method (the explicit G2P and
+     * stress update, iMPM's G2P): for each point of the occupied cells,
+     * the values @p what selects of @p velocity at the point, the
+     * increment against @p previous_velocity, with the cell's Q1 functions
+     * (mapped to the moved cell on a moving mesh) or the uGIMP weights:
+     * the one place that chooses between them. Then
+     * @p update(c, particle_iterator, values). Defined in
+     * explicit_mpm.templates.h: each caller's update is inlined, and the
+     * flags are constants, so the loops stay vectorized.
+     */
+    template <unsigned int what, typename PointUpdate>
+    void
+    for_each_point(const Vector &velocity,
+                   const Vector *previous_velocity,
+                   PointUpdate &&update) const;
+
     /// FLIP velocity increment and position update in the new grid
     /// velocity; with @p with_stress (USL) also the stress update from it,
     /// in the same pass. With @p locate (the step's last pass) the points
@@ -135,7 +174,7 @@ namespace impm
 
     /// The points that left their cells in the step's last particle pass,
     /// which sets the reference locations of the others (the sort).
-    std::vector<typename MaterialPoints<dim>::particle_iterator> leaving;
+    std::vector<particle_iterator> leaving;
 
     /// Strain, stress and volume of the particles from @p grid_velocity
     /// (seed 2 eq. 27-28), with the shape functions of the step's start.

@@ -1,7 +1,7 @@
 #pragma once
 
 #include <impm/materials/newtonian_fluid.h>
-#include <impm/methods/interface.h>
+#include <impm/methods/explicit/explicit_method.h>
 
 #include <vector>
 
@@ -11,7 +11,7 @@ namespace impm
   {
     /**
      * `Method = WCMPM`: the weakly compressible MPM of seed 1 section 2, the
-     * explicit step (seed 2 section 2, in the scheme of `Time stepping/
+     * explicit method (seed 2 section 2, in the scheme of `Time stepping/
      * Scheme`) with the stress sigma = -p(rho) I + 2 mu dev(D) of the
      * fluid's equation of state (eq. 19-20, 24; ExplicitMPM picks it from
      * the material model); uGIMP with `Interpolation = GIMP` (WCGIMP). The
@@ -19,7 +19,7 @@ namespace impm
      * wave modulus, and the explicit viscous limit.
      */
     template <int dim>
-    class WeaklyCompressible : public Interface<dim>
+    class WeaklyCompressible : public Explicit<dim>
     {
     public:
       explicit WeaklyCompressible(const Scene<dim> &scene);
@@ -41,9 +41,6 @@ namespace impm
       double
       step(const std::function<double()> &choose_time_step,
            const double                   time) override;
-
-      bool
-      uses_critical_time_step() const override;
 
       void
       fill_state(SimulationState<dim> &state) const override;

@@ -1,11 +1,11 @@
-#include <impm/methods/explicit/explicit_solid.h>
+#include <impm/methods/explicit/explicit_method.h>
 
 namespace impm
 {
   namespace Methods
   {
     template <int dim>
-    ExplicitSolid<dim>::ExplicitSolid(const Scene<dim> &scene)
+    Explicit<dim>::Explicit(const Scene<dim> &scene)
         : Interface<dim>(scene)
     {
       // The formula's per-cell sums come with the step's first P2G.
@@ -15,7 +15,7 @@ namespace impm
 
     template <int dim>
     std::string
-    ExplicitSolid<dim>::description() const
+    Explicit<dim>::description() const
     {
       return "explicit MPM (" +
              stress_update_scheme_name(this->scene.time_stepping.scheme) + ")";
@@ -23,7 +23,7 @@ namespace impm
 
     template <int dim>
     double
-    ExplicitSolid<dim>::stable_time_step()
+    Explicit<dim>::stable_time_step()
     {
       TimerOutput::Scope phase(this->scene.timer, "time step");
       auto &mpm = this->mpm;
@@ -37,8 +37,8 @@ namespace impm
 
     template <int dim>
     double
-    ExplicitSolid<dim>::step(const std::function<double()> &choose_time_step,
-                             const double                   time)
+    Explicit<dim>::step(const std::function<double()> &choose_time_step,
+                        const double                   time)
     {
       return this->mpm.step(this->scene.time_stepping.scheme,
                             choose_time_step,
@@ -47,13 +47,13 @@ namespace impm
 
     template <int dim>
     bool
-    ExplicitSolid<dim>::uses_critical_time_step() const
+    Explicit<dim>::uses_critical_time_step() const
     {
       return this->scene.time_stepping.fixed_time_step == 0;
     }
 
-    template class ExplicitSolid<1>;
-    template class ExplicitSolid<2>;
-    template class ExplicitSolid<3>;
+    template class Explicit<1>;
+    template class Explicit<2>;
+    template class Explicit<3>;
   } // namespace Methods
 } // namespace impm

@@ -7,16 +7,17 @@ namespace impm
   namespace Methods
   {
     /**
-     * `Method = explicit`: the explicit MPM of seed 2 section 2 for a linear
-     * elastic solid, in the scheme of `Time stepping/Scheme` (USF, USL,
-     * MUSL or the moving mesh of section 2.2), with the time step of a
-     * critical time step formula (CriticalTimeStep).
+     * `Method = explicit`: the explicit MPM of seed 2 section 2 in the
+     * scheme of `Time stepping/Scheme` (USF, USL, MUSL or the moving mesh of
+     * section 2.2), the stress from the body's material model, with the
+     * time step of a critical time step formula (CriticalTimeStep). WCMPM
+     * is this method with a fluid's equation of state (WeaklyCompressible).
      */
     template <int dim>
-    class ExplicitSolid : public Interface<dim>
+    class Explicit : public Interface<dim>
     {
     public:
-      explicit ExplicitSolid(const Scene<dim> &scene);
+      explicit Explicit(const Scene<dim> &scene);
 
       std::string
       description() const override;
