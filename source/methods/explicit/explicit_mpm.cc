@@ -421,22 +421,21 @@ namespace impm
     InvertedVolumes inverted;
     if (locate)
       leaving.clear();
-    for_each_point<GridValues::gradient>(
-      grid_velocity,
-      nullptr,
-      [&](const unsigned int          c,
-          particle_iterator          &it,
-          const PointGridValues<dim> &values) {
-        update_particle_stress(it->get_properties().data(),
-                               values.gradient,
-                               dt,
-                               it->get_id(),
-                               inverted);
-        if (locate && !MaterialPoints<dim>::locate_in_cell(*it,
-                                                           cells.lower[c],
-                                                           cells.extents[c]))
-          leaving.push_back(it);
-      });
+    const auto update = [&](const unsigned int          c,
+                            particle_iterator          &it,
+                            const PointGridValues<dim> &values) {
+      update_particle_stress(
+        it->get_properties().data(), values.gradient, dt, it->get_id(), inverted);
+      if (locate && !MaterialPoints<dim>::locate_in_cell(*it,
+                                                         cells.lower[c],
+                                                         cells.extents[c]))
+        leaving.push_back(it);
+    };
+    if (moving_mesh_started)
+      for_each_point<GridValues::gradient | GridValues::moved_cell>(
+        grid_velocity, nullptr, update);
+    else
+      for_each_point<GridValues::gradient>(grid_velocity, nullptr, update);
     check_volumes(inverted, dt);
   }
 

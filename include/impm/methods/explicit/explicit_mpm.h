@@ -20,16 +20,17 @@ namespace impm
   using namespace dealii;
 
   /// What a grid-to-point pass reads of a nodal velocity field v at one
-  /// point p (ExplicitMPM::for_each_point()).
+  /// point p (ExplicitMPM::for_each_point()), valid during the point's
+  /// update.
   template <int dim>
   struct PointGridValues
   {
     /// sum_I N_Ip v_I: the velocity the point moves with (seed 2 eq. 9).
-    Tensor<1, dim> velocity;
+    const Tensor<1, dim> &velocity;
     /// sum_I N_Ip (v_I - v_I^old): the FLIP increment (seed 1 eq. 16).
-    Tensor<1, dim> increment;
+    const Tensor<1, dim> &increment;
     /// sum_I v_I (x) grad N_Ip: the velocity gradient (seed 2 eq. 27).
-    Tensor<2, dim> gradient;
+    const Tensor<2, dim> &gradient;
   };
 
   /**
@@ -143,6 +144,10 @@ namespace impm
       static constexpr unsigned int value     = 1;
       static constexpr unsigned int increment = 2;
       static constexpr unsigned int gradient  = 4;
+      /// The gradients in the moved cells of the moving mesh (needs
+      /// moving_mesh_started; a flag so that the other passes carry no
+      /// mapping code in their loops).
+      static constexpr unsigned int moved_cell = 8;
     };
 
     /**
@@ -150,8 +155,8 @@ namespace impm
      * stress update, iMPM's G2P): for each point of the occupied cells,
      * the values @p what selects of @p velocity at the point, the
      * increment against @p previous_velocity, with the cell's Q1 functions
-     * (mapped to the moved cell on a moving mesh) or the uGIMP weights:
-     * the one place that chooses between them. Then
+     * (mapped to the moved cell with GridValues::moved_cell) or the uGIMP
+     * weights: the one place that chooses between them. Then
      * @p update(c, particle_iterator, values). Defined in
      * explicit_mpm.templates.h: each caller's update is inlined, and the
      * flags are constants, so the loops stay vectorized.

@@ -21,16 +21,21 @@ namespace impm
     constexpr bool with_gradient  = what & GridValues::gradient;
     Assert(!with_increment || previous_velocity != nullptr,
            ExcInternalError());
+    // Loop invariants as locals: the point update writes through pointers
+    // the compiler cannot tell from the members.
+    constexpr bool mapped   = what & GridValues::moved_cell;
+    const bool     use_gimp = gimp != nullptr;
+    Assert(mapped == moving_mesh_started, ExcInternalError());
     Q1Shape<dim> shape;
     for (const unsigned int c : occupied)
       {
         const auto &ld        = cell_dofs[c];
         const auto  inverse_h = inverse_extents(c);
-        std::array<std::array<double, n_vertices>, dim> u_cell{};
-        if (with_gradient && moving_mesh_started)
+        std::array<std::array<double, n_vertices>, dim> u_cell;
+        if (mapped)
           u_cell = cell_values(displacement, ld);
         const auto v_cell = cell_values(velocity, ld);
-        std::array<std::array<double, n_vertices>, dim> dv{};
+        std::array<std::array<double, n_vertices>, dim> dv;
         if (with_increment)
           {
             dv = cell_values(*previous_velocity, ld);
@@ -42,8 +47,11 @@ namespace impm
         const auto range = points.handler.particles_in_cell(cells.cells[c]);
         for (auto it = range.begin(); it != range.end(); ++it)
           {
-            PointGridValues<dim> values;
-            if (gimp != nullptr)
+            // Three objects, not one struct: zeroing 15 doubles at once
+            // compiles to a `rep stos`, measured 20 % of the G2P pass.
+            Tensor<1, dim> velocity_p, increment_p;
+            Tensor<2, dim> gradient_p;
+            if (use_gimp)
               {
                 // uGIMP (seed 1 eq. 8, 10): the weights reach the nodes of
                 // the neighbours; no hanging nodes.
@@ -54,13 +62,13 @@ namespace impm
                       const auto   i = w.dofs[k][a];
                       const double v = velocity(i);
                       if (what & GridValues::value)
-                        values.velocity[a] += w.value[k] * v;
+                        velocity_p[a] += w.value[k] * v;
                       if (with_increment)
-                        values.increment[a] +=
+                        increment_p[a] +=
                           w.value[k] * (v - (*previous_velocity)(i));
                       if (with_gradient)
                         for (unsigned int b = 0; b < dim; ++b)
-                          values.gradient[a][b] += v * w.gradient[k][b];
+                          gradient_p[a][b] += v * w.gradient[k][b];
                     }
               }
             else
@@ -68,7 +76,7 @@ namespace impm
                 // The reference location is that of the step's start (the
                 // sort comes last): these are the shape functions N^n.
                 shape.evaluate(it->get_reference_location(), inverse_h);
-                if (with_gradient && moving_mesh_started)
+                if (mapped)
                   internal::map_gradients_to_deformed_cell<dim, n_vertices>(
                     shape.gradient, u_cell);
                 // The vertex loops are innermost: contiguous, they
@@ -77,18 +85,18 @@ namespace impm
                   for (unsigned int v = 0; v < n_vertices; ++v)
                     {
                       if (with_increment)
-                        values.increment[a] += shape.value[v] * dv[a][v];
+                        increment_p[a] += shape.value[v] * dv[a][v];
                       if (what & GridValues::value)
-                        values.velocity[a] += shape.value[v] * v_cell[a][v];
+                        velocity_p[a] += shape.value[v] * v_cell[a][v];
                     }
                 if (with_gradient)
                   for (unsigned int a = 0; a < dim; ++a)
                     for (unsigned int b = 0; b < dim; ++b)
                       for (unsigned int v = 0; v < n_vertices; ++v)
-                        values.gradient[a][b] +=
+                        gradient_p[a][b] +=
                           v_cell[a][v] * shape.gradient[b][v];
               }
-            update(c, it, values);
+            update(c, it, PointGridValues<dim>{velocity_p, increment_p, gradient_p});
           }
       }
   }
