@@ -166,6 +166,16 @@ namespace impm
                      active.begin();
   }
 
+  template <int dim>
+  void
+  ExplicitMPM<dim>::add_nodal_field(Vector &field)
+  {
+    field.reinit(mass);
+    if (std::find(nodal_fields.begin(), nodal_fields.end(), &field) ==
+        nodal_fields.end())
+      nodal_fields.push_back(&field);
+  }
+
   // The class is instantiated in explicit_mpm.cc; these are its members
   // defined here.
 #define IMPM_INSTANTIATE(dim)                                                  \
@@ -175,6 +185,7 @@ namespace impm
                                          const MaterialModel<dim> &,           \
                                          const Tensor<1, dim> &);              \
   template void ExplicitMPM<dim>::reinit_nodal_fields();                       \
+  template void ExplicitMPM<dim>::add_nodal_field(Vector &);                   \
   template void ExplicitMPM<dim>::update_active_region(                        \
     const std::vector<unsigned int> &);                                        \
   template void ExplicitMPM<dim>::extend_active_region();                      \

@@ -140,14 +140,8 @@ namespace impm
             cell_dofs[cell->active_cell_index()][v][c] =
               dofs[grid.local_dof[v][c]];
       }
-    gradient.reinit(mpm.mass);
-    weight.reinit(mpm.mass);
-    fluid_node.reinit(mpm.mass);
-    velocity_star.reinit(mpm.mass);
     for (Vector *field : {&gradient, &weight, &fluid_node, &velocity_star})
-      if (std::find(mpm.nodal_fields.begin(), mpm.nodal_fields.end(), field) ==
-          mpm.nodal_fields.end())
-        mpm.nodal_fields.push_back(field);
+      mpm.add_nodal_field(*field);
   }
 
   template <int dim>

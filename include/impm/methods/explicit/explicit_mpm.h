@@ -116,9 +116,11 @@ namespace impm
     }
     unsigned int n_active_owned = 0;
 
-    /// The vectors (with the layout of mass) kept zero outside the region;
-    /// the nodal vectors of this class, and those a caller adds.
-    std::vector<Vector *> nodal_fields;
+    /// Sizes @p field like the engine's nodal vectors, zero, and keeps it
+    /// zero outside the active region from then on, until the next
+    /// reinit_nodal_fields(): a method's own nodal vectors.
+    void
+    add_nodal_field(Vector &field);
 
     /// Mass, momentum and (with @p forces) internal and external force,
     /// over the cells of the last update_active_region() or
@@ -341,6 +343,10 @@ namespace impm
     /// the region.
     void
     add_active_dofs(const std::vector<unsigned int> &node_cells);
+
+    /// The vectors (with the layout of mass) kept zero outside the region:
+    /// the nodal vectors of this class, and those of add_nodal_field().
+    std::vector<Vector *> nodal_fields;
 
     /// The active region (update_active_region()); dof_marks[i] ==
     /// mark_value marks entry i as in it.

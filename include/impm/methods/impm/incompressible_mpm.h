@@ -210,7 +210,7 @@ namespace impm
     /// masters before the walls' conditions: the divergence's input.
     Vector velocity_star;
 
-    /// Zeroes @p field (one of mpm.nodal_fields, so zero outside the
+    /// Zeroes @p field (a field of mpm.add_nodal_field(), so zero outside the
     /// active region already) on the region and on the ghost entries.
     void
     zero_in_region(Vector &field) const
