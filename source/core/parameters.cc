@@ -65,14 +65,6 @@ namespace impm
       "Folder for statistics.csv and the VTU files, relative to the "
       "working directory; created when missing. --output-directory "
       "overrides it.");
-    prm.enter_subsection("Gravity");
-    prm.declare_entry(
-      "Vector",
-      dim == 1 ? "0" : (dim == 2 ? "0, -9.81" : "0, -9.81, 0"),
-      Patterns::List(Patterns::Double(), dim, dim),
-      "Gravitational acceleration (m/s^2), Dimension components. y is up "
-      "in 2D and 3D.");
-    prm.leave_subsection();
   }
 
   template <int dim>
@@ -87,9 +79,6 @@ namespace impm
     if (output_directory.empty())
       throw InputError("Output directory is empty: it must name the "
                        "directory for the run's files (e.g. output/run).");
-    prm.enter_subsection("Gravity");
-    gravity = parse_point<dim>(prm, "Vector");
-    prm.leave_subsection();
     for (const Method m : all_methods)
       if (method_name(m) == prm.get("Method"))
         method = m;

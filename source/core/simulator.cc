@@ -17,6 +17,7 @@ namespace impm
   Simulator<dim>::declare_parameters(ParameterHandler &prm)
   {
     RunParameters<dim>::declare_parameters(prm);
+    BodyForce<dim>::declare_parameters(prm);
     BackgroundGrid<dim>::declare_parameters(prm);
     AdaptiveRefinement<dim>::declare_parameters(prm);
     declare_material_parameters<dim>(prm);
@@ -48,6 +49,7 @@ namespace impm
               TimerOutput::wall_times)
   {
     parameters.parse_parameters(prm);
+    body_force.parse_parameters(prm);
     check_method_and_model(prm);
     grid.parse_parameters(prm);
     adaptive.parse_parameters(prm);
@@ -73,7 +75,7 @@ namespace impm
                                    gimp,
                                    time_stepping,
                                    adaptive,
-                                   parameters.gravity,
+                                   body_force.value(),
                                    timer});
     for (std::vector<double> *field : method->transferred_cell_fields())
       adaptive.transferred_fields.push_back(field);
@@ -176,6 +178,7 @@ namespace impm
     };
     try
       {
+        body_force.update(time.time); // b(t^n) for the whole step
         time.set_taken_time_step(method->step(choose_time_step, time.time));
       }
     catch (const RunFailure &)

@@ -30,7 +30,7 @@ namespace impm
 
   /**
    * The top-level parameters of a run (Dimension, Method, Mode, End time,
-   * Output directory, Gravity), parsed once into typed fields.
+   * Output directory), parsed once into typed fields.
    */
   template <int dim>
   struct RunParameters
@@ -45,7 +45,6 @@ namespace impm
     Mode           mode   = Mode::simulate;
     double         end_time = 1;
     std::string    output_directory;
-    Tensor<1, dim> gravity;
 
     bool
     fluid() const

@@ -5,6 +5,7 @@
 #include <deal.II/base/timer.h>
 
 #include <impm/checkpoint/checkpoint.h>
+#include <impm/core/body_force.h>
 #include <impm/core/parameters.h>
 #include <impm/core/time_control.h>
 #include <impm/critical_time_step/critical_time_step.h>
@@ -88,7 +89,7 @@ namespace impm
     const Tensor<1, dim> &
     get_gravity() const
     {
-      return parameters.gravity;
+      return body_force.gravity();
     }
     const TimeControl &
     get_time_control() const
@@ -153,6 +154,7 @@ namespace impm
     MPI_Comm       communicator;
     std::ostream  &progress_stream;
     RunParameters<dim> parameters;
+    BodyForce<dim>     body_force;
 
     BackgroundGrid<dim>                 grid;
     std::unique_ptr<MaterialModel<dim>> material;

@@ -50,7 +50,7 @@ namespace impm
       GIMPInterpolation<dim>         &gimp;
       const CriticalTimeStep<dim>    &time_stepping;
       const AdaptiveRefinement<dim>  &adaptive;
-      const Tensor<1, dim>           &gravity;
+      const Tensor<1, dim>           &body_force;
       TimerOutput                    &timer;
 
       /// The cell table after a change of the grid, and with uGIMP the
@@ -202,7 +202,7 @@ namespace impm
                 scene.cells,
                 scene.points,
                 scene.material,
-                scene.gravity)
+                scene.body_force)
       {
         mpm.timer = &scene.timer;
         if (scene.points.gimp)

@@ -107,7 +107,7 @@ namespace impm
                       double div = 0;
                       for (unsigned int b = 0; b < dim; ++b)
                         div += sigma[a][b] * gimp_weights.gradient[k][b];
-                      force(i) += mN * gravity[a] - V_p * div; // eq. 14-15
+                      force(i) += mN * body_force[a] - V_p * div; // eq. 14-15
                       if (viscous_floor)
                         {
                           double g2 = 0;
@@ -140,7 +140,7 @@ namespace impm
                       double div = 0;
                       for (unsigned int b = 0; b < dim; ++b)
                         div += V_sigma[b] * shape.gradient[b][v];
-                      f[a][v] += mN[v] * gravity[a] - div;
+                      f[a][v] += mN[v] * body_force[a] - div;
                     }
                 }
             if (viscous_floor)

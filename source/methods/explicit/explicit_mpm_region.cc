@@ -22,7 +22,7 @@ namespace impm
                                 CellTable<dim>            &cells,
                                 MaterialPoints<dim>       &points,
                                 const MaterialModel<dim>  &model,
-                                const Tensor<1, dim>      &gravity)
+                                const Tensor<1, dim>      &body_force)
       : grid(grid)
       , cells(cells)
       , points(points)
@@ -30,7 +30,7 @@ namespace impm
       , elastic(dynamic_cast<const LinearElastic<dim> *>(&model))
       , fluid(dynamic_cast<const NewtonianFluid<dim> *>(&model))
       , reference_density(model.reference_density())
-      , gravity(gravity)
+      , body_force(body_force)
   {}
 
   template <int dim>

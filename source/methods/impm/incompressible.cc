@@ -18,7 +18,7 @@ namespace impm
                scene.points,
                this->mpm,
                dynamic_cast<const NewtonianFluid<dim> &>(scene.material),
-               scene.gravity,
+               scene.body_force,
                scene.cells,
                scene.level_set)
     {

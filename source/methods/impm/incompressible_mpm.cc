@@ -93,7 +93,7 @@ namespace impm
                                             MaterialPoints<dim>       &points,
                                             ExplicitMPM<dim>          &mpm,
                                             const NewtonianFluid<dim> &fluid,
-                                            const Tensor<1, dim>      &gravity,
+                                            const Tensor<1, dim>      &body_force,
                                             CellTable<dim>            &table,
                                             LevelSet<dim> &level_set)
       : table(table)
@@ -102,7 +102,7 @@ namespace impm
       , points(points)
       , mpm(mpm)
       , fluid(fluid)
-      , gravity(gravity)
+      , body_force(body_force)
   {
     // The engine's internal force: the deviatoric stress only, the pressure
     // comes from the Poisson problem (seed 1 eq. 26-27); none at all for an

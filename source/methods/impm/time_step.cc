@@ -28,7 +28,7 @@ namespace impm
     using Props = ParticleProperties<dim>;
     // The acceleration: |g|, or the last step's largest, whichever is more
     // (at a dam break's foot the pressure accelerates the water at ~2 g).
-    const double g      = std::max(gravity.norm(), largest_acceleration);
+    const double g      = std::max(body_force.norm(), largest_acceleration);
     double       dt_adv = std::numeric_limits<double>::infinity();
     double       h_min  = std::numeric_limits<double>::infinity();
     for (const unsigned int c : mpm.occupied_cells())

@@ -64,7 +64,7 @@ namespace impm
                 CellTable<dim>            &cells,
                 MaterialPoints<dim>       &points,
                 const MaterialModel<dim>  &model,
-                const Tensor<1, dim>      &gravity);
+                const Tensor<1, dim>      &body_force);
 
     /// Sizes the nodal vectors after the grid's dofs were (re)distributed.
     void
@@ -379,6 +379,8 @@ namespace impm
     const LinearElastic<dim>  *elastic;
     const NewtonianFluid<dim> *fluid;
     const double               reference_density;
-    const Tensor<1, dim>       gravity;
+    /// The body force per unit mass (BodyForce::value(): gravity minus the
+    /// frame's acceleration), which the Simulator updates before each step.
+    const Tensor<1, dim>      &body_force;
   };
 } // namespace impm

@@ -78,7 +78,7 @@ namespace impm
                       MaterialPoints<dim>       &points,
                       ExplicitMPM<dim>          &mpm,
                       const NewtonianFluid<dim> &fluid,
-                      const Tensor<1, dim>      &gravity,
+                      const Tensor<1, dim>      &body_force,
                       CellTable<dim>            &table,
                       LevelSet<dim>             &level_set);
 
@@ -197,7 +197,8 @@ namespace impm
     MaterialPoints<dim>       &points;
     ExplicitMPM<dim>          &mpm;
     const NewtonianFluid<dim> &fluid;
-    const Tensor<1, dim>       gravity;
+    /// The body force per unit mass, updated before each step (BodyForce).
+    const Tensor<1, dim>      &body_force;
 
     /// Per cell of the table, its velocity dofs [vertex][component].
     std::vector<
