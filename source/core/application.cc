@@ -2,6 +2,7 @@
 #include <deal.II/base/parameter_handler.h>
 
 #include <impm/core/application.h>
+#include <impm/core/stop_signal.h>
 #include <impm/core/exceptions.h>
 #include <impm/core/parameter_tools.h>
 #include <impm/core/simulator.h>
@@ -98,6 +99,9 @@ namespace impm
 
       const std::string folder =
         std::filesystem::path(line.parameter_file).parent_path().string();
+      // From here on SIGTERM and SIGINT stop the run after its step, with
+      // its state written.
+      StopSignal::install();
       Simulator<dim> simulator(prm,
                                folder.empty() ? "." : folder,
                                communicator,

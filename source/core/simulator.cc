@@ -5,6 +5,7 @@
 #include <impm/core/parameter_tools.h>
 #include <impm/core/phase_timer.h>
 #include <impm/core/simulator.h>
+#include <impm/core/stop_signal.h>
 #include <impm/materials/linear_elastic.h>
 #include <impm/materials/newtonian_fluid.h>
 
@@ -136,12 +137,15 @@ namespace impm
         take_step();
         if (time.step % adaptive.interval == 0)
           adapt_grid(/*initial=*/false);
-        if (time.output_due())
+        const bool output_due = time.output_due();
+        if (output_due)
           {
             write_output();
             time.schedule_next_output();
           }
-        if (checkpoint.interval > 0 && time.step % checkpoint.interval == 0)
+        const bool checkpoint_due =
+          checkpoint.interval > 0 && time.step % checkpoint.interval == 0;
+        if (checkpoint_due)
           write_checkpoint();
         if (root)
           time.print_progress(progress_stream,
@@ -150,6 +154,12 @@ namespace impm
                               method->solver_iterations(),
                               points.handler.n_global_particles(),
                               grid.n_box_cells);
+        if (StopSignal::requested(communicator))
+          {
+            if (live)
+              progress_stream << '\n';
+            stop_on_signal(output_due, checkpoint_due);
+          }
       }
     stepping_wall_time = wall_clock() - loop_start;
     if (live)

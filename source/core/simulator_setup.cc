@@ -6,8 +6,10 @@
 #include <impm/core/exceptions.h>
 #include <impm/core/phase_timer.h>
 #include <impm/core/simulator.h>
+#include <impm/core/stop_signal.h>
 
 #include <filesystem>
+#include <sstream>
 
 namespace impm
 {
@@ -183,6 +185,29 @@ namespace impm
 
   template <int dim>
   void
+  Simulator<dim>::stop_on_signal(const bool output_written,
+                                 const bool checkpoint_written)
+  {
+    stepping_wall_time = wall_clock() - loop_start;
+    if (!output_written)
+      write_output();
+    if (checkpoint.interval > 0 && !checkpoint_written)
+      write_checkpoint();
+    std::ostringstream message;
+    message << "it was stopped by " << StopSignal::name() << " after step "
+            << time_control->step << " (t = " << time_control->time
+            << " s); that state is the last statistics row"
+            << (writer ? " and frame" : "");
+    if (checkpoint.interval > 0)
+      message << ", and " << parameters.output_directory
+              << "/checkpoint resumes it (Checkpoint/Resume = true)";
+    else
+      message << " (with Checkpoint/Interval > 0 it could be resumed)";
+    throw RunFailure(message.str());
+  }
+
+  template <int dim>
+  void
   Simulator<dim>::keep_failed_state()
   {
     // Keep what there is: the present state of the points as the last
@@ -325,6 +350,7 @@ namespace impm
   template void                 Simulator<dim>::adapt_grid(const bool); \
   template void                 Simulator<dim>::write_output();         \
   template void                 Simulator<dim>::keep_failed_state();    \
+  template void Simulator<dim>::stop_on_signal(const bool, const bool);  \
   template void                 Simulator<dim>::write_checkpoint();     \
   template typename Checkpoint<dim>::Contents                           \
                 Simulator<dim>::collect_checkpoint() const;             \

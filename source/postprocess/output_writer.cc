@@ -36,8 +36,8 @@ namespace impm
 {
   namespace
   {
-    /// The material points as dim-0 patches, with the fields INTERFACE.md
-    /// names.
+    /// The material points as dim-0 patches, with the point fields of
+    /// doc/output.md.
     template <int dim>
     class ParticlePatches : public DataOutInterface<0, dim>
     {

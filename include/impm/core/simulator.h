@@ -123,6 +123,11 @@ namespace impm
     keep_failed_state();
     void
     write_checkpoint();
+    /// After a stop signal (StopSignal): the present state as the last
+    /// output and, with checkpoints on, a checkpoint (each unless this
+    /// step wrote it already), then a RunFailure that says so.
+    void
+    stop_on_signal(const bool output_written, const bool checkpoint_written);
     void
     print_summary() const;
 
