@@ -21,10 +21,10 @@ namespace impm
     constexpr bool with_gradient  = what & GridValues::gradient;
     Assert(!with_increment || previous_velocity != nullptr,
            ExcInternalError());
-    // Loop invariants as locals: the point update writes through pointers
-    // the compiler cannot tell from the members.
-    constexpr bool mapped   = what & GridValues::moved_cell;
-    const bool     use_gimp = gimp != nullptr;
+    constexpr bool mapped = what & GridValues::moved_cell;
+    // A loop invariant as a local: the point update writes through
+    // pointers the compiler cannot tell from the members.
+    const bool use_gimp = gimp != nullptr;
     Assert(mapped == moving_mesh_started, ExcInternalError());
     Q1Shape<dim> shape;
     for (const unsigned int c : occupied)
@@ -47,8 +47,10 @@ namespace impm
         const auto range = points.handler.particles_in_cell(cells.cells[c]);
         for (auto it = range.begin(); it != range.end(); ++it)
           {
-            // Three objects, not one struct: zeroing 15 doubles at once
-            // compiles to a `rep stos`, measured 20 % of the G2P pass.
+            // Three objects, not one struct of 15 doubles, whose zeroing
+            // compiled to a `rep stos` in the profile; the G2P pass was
+            // not measured faster for it (the moved_cell flag was what
+            // restored its speed, doc/architecture.md).
             Tensor<1, dim> velocity_p, increment_p;
             Tensor<2, dim> gradient_p;
             if (use_gimp)
