@@ -59,6 +59,14 @@ namespace impm
     }
     void
     schedule_next_output();
+    /// Whether the step of choose_time_step() (not yet taken) ends where
+    /// output_due() will hold.
+    bool
+    step_ends_in_output() const
+    {
+      return time + dt >= next_output - tolerance ||
+             time + dt >= end_time - tolerance;
+    }
 
     /// Before the first step of this run (a resumed one starts at the
     /// next 5 % after its time).

@@ -107,6 +107,20 @@ namespace impm
       update_cell_fields()
       {}
 
+      /// The state at t = 0 that is not the points' (iMPM: the pressure of
+      /// the scene's forces), after the set-up of a run that does not resume.
+      virtual void
+      initialize_state()
+      {}
+
+      /// Called with the step's size chosen: whether its end will be
+      /// written (a statistics row, a frame), so that a method can compute
+      /// what only the output reads (iMPM: the pressure of the step's
+      /// forces).
+      virtual void
+      set_output_after_step(const bool)
+      {}
+
       /// The free surface of the points where they are now, for the
       /// refinement criterion `free surface`.
       virtual void

@@ -138,6 +138,7 @@ namespace impm
     for (unsigned int f = 0; f < 2 * dim; ++f)
       closed[f] = !pressure_problem.air_behind(f);
 
+    const std::vector<double> &reported = reported_pressure();
     const auto update = [&](const unsigned int          c,
                             particle_iterator          &it,
                             const PointGridValues<dim> &values) {
@@ -175,7 +176,7 @@ namespace impm
       if (viscous)
         sigma = fluid.deviatoric_stress(symmetrize(values.gradient));
       const double p_cell = level_set.type[c] == CellType::fluid
-                              ? pressure_problem.pressure[c]
+                              ? reported[c]
                               : 0.;
       for (unsigned int d = 0; d < dim; ++d)
         sigma[d][d] -= p_cell;

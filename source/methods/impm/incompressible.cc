@@ -59,6 +59,13 @@ namespace impm
 
     template <int dim>
     void
+    Incompressible<dim>::initialize_state()
+    {
+      impm.initialize_pressure();
+    }
+
+    template <int dim>
+    void
     Incompressible<dim>::after_grid_change()
     {
       if (!impm.advected_surface)
@@ -119,7 +126,7 @@ namespace impm
       Interface<dim>::fill_state(state);
       state.cells               = &this->scene.cells;
       state.level_set           = &this->scene.level_set;
-      state.pressure            = &impm.pressure_problem.pressure;
+      state.pressure            = &impm.reported_pressure();
       state.pressure_iterations = impm.pressure_problem.last_iterations;
       state.divergence_ratio    = impm.last_divergence_ratio;
     }
@@ -146,7 +153,11 @@ namespace impm
           << " fluid cells on average, "
           << static_cast<double>(pp.total_iterations) /
                std::max(pp.n_solves, 1u)
-          << " CG iterations on average, " << (assembly + setup + cg) * per_cell
+          << " CG iterations on average ("
+          << static_cast<double>(pp.residual_iterations) /
+               std::max(pp.n_residual_solves, 1u)
+          << " more for the divergence kept from the last step), "
+          << (assembly + setup + cg) * per_cell
           << " us per fluid cell (assembly " << assembly * per_cell
           << ", preconditioner " << setup * per_cell << ", CG " << cg * per_cell
           << "), matrix of the fluid cells and " << pp.superset_layers

@@ -175,6 +175,105 @@ namespace impm
   }
 
   template <int dim>
+  void
+  IncompressibleMPM<dim>::solve_for_pressure(const double dt,
+                                             const bool   report)
+  {
+    // laplacian p = (rho / dt) div v* (eq. 28): the projection, with
+    // v* = v^n + dt a. Its part (rho / dt) div v^n removes the divergence
+    // v^n brought from the last step: the remap's -dt_last grad v : grad
+    // v^T (the convective part of the pressure) and what the last
+    // correction left (eq. 44-51 is a projection only approximately). Both
+    // were made over the last step, dt_last, and dividing them by this
+    // step's dt makes the pressure depend on dt: after a short step,
+    // several times rho g H. The reported pressure divides them by dt_last:
+    // p - (1 - dt / dt_last) q, laplacian q = (rho / dt) div v^n, q = 0 at
+    // the surface (p of the forces alone before the first step), a second
+    // solve with the same matrix in the steps whose end is written and
+    // whose dt is not the last one (doc/incompressible_mpm.md, "The
+    // pressure of the increment").
+    laplacian.resize(divergence.size()); // read at the owned fluid cells
+    for (const unsigned int c : level_set.owned_region)
+      laplacian[c] = fluid.density / dt * divergence[c];
+    pressure_problem.timer_output = mpm.timer;
+    pressure_problem.solve(table, level_set, laplacian);
+    const double dt_last = mpm.previous_dt;
+    const double share   = dt_last > 0 ? 1 - dt / dt_last : 1.;
+    pressure_of_forces_current = report && share != 0;
+    if (!pressure_of_forces_current)
+      return;
+    divergence_at_centres(mpm.velocity_old, kept_divergence);
+    kept_laplacian.resize(divergence.size());
+    for (const unsigned int c : level_set.owned_region)
+      kept_laplacian[c] = share * fluid.density / dt * kept_divergence[c];
+    // q into the reported pressure's vector, which is 0 outside the
+    // fluid cells, then p - q.
+    if (pressure_of_forces.size() != table.n_cells() ||
+        pressure_of_forces_generation != table.generation)
+      {
+        pressure_of_forces.assign(table.n_cells(), 0.);
+        pressure_of_forces_cells.clear();
+        pressure_of_forces_generation = table.generation;
+      }
+    for (const unsigned int c : pressure_of_forces_cells)
+      pressure_of_forces[c] = 0;
+    pressure_of_forces_cells.clear();
+    pressure_problem.solve_residual(table,
+                                    level_set,
+                                    kept_laplacian,
+                                    pressure_of_forces);
+    const auto &p = pressure_problem.pressure;
+    for (const unsigned int c : level_set.region) // owned and ghost cells
+      if (level_set.type[c] == CellType::fluid)
+        {
+          pressure_of_forces[c] = p[c] - pressure_of_forces[c];
+          pressure_of_forces_cells.push_back(c);
+        }
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::initialize_pressure()
+  {
+    // The first step's solve for a scene at rest, without the step: the
+    // pressure of the forces at t = 0 (the hydrostatic one in a tank), so
+    // that the first statistics row and frame have one. The increment
+    // v* - v^n = dt a does not depend on dt (the stress is zero before the
+    // first G2P, so the viscous mass floor does not act): any dt will do.
+    update_dof_cache();
+    update_free_surface();
+    mpm.update_active_region(level_set.region);
+    mpm.particle_to_grid(/*forces=*/true);
+    mpm.mass.update_ghost_values();
+    const double dt = 1;
+    mpm.update_grid(dt, 0., advected_surface ? nullptr : &velocity_star);
+    if (advected_surface)
+      extrapolate_velocity(false);
+    divergence_at_centres(advected_surface ? mpm.velocity_new : velocity_star,
+                          divergence);
+    solve_for_pressure(dt, /*report=*/true); // no last step: the forces alone
+    // The first step starts as it did without this solve: from a zero
+    // pressure and a new hierarchy.
+    for (const unsigned int c : level_set.region)
+      pressure_problem.pressure[c] = 0;
+    pressure_problem.reset_preconditioner();
+    // The points show it, as after a step (sigma = s - p I, s = 0 here).
+    using Props = ParticleProperties<dim>;
+    for (const unsigned int c : mpm.occupied_cells())
+      {
+        SymmetricTensor<2, dim> sigma;
+        const double p = level_set.type[c] == CellType::fluid ?
+                           pressure_of_forces[c] :
+                           0.;
+        for (unsigned int d = 0; d < dim; ++d)
+          sigma[d][d] = -p;
+        for (auto &point : points.handler.particles_in_cell(table.cells[c]))
+          write_symmetric_tensor(sigma,
+                                 &point.get_properties()[Props::stress]);
+      }
+  }
+
+  template <int dim>
   double
   IncompressibleMPM<dim>::step(const std::function<double()> &choose_time_step,
                                const double                   time)
@@ -211,12 +310,8 @@ namespace impm
     // nodes beside a wall").
     divergence_at_centres(advected_surface ? mpm.velocity_new : velocity_star,
                           divergence);
-    laplacian.resize(divergence.size()); // read at the owned fluid cells
-    for (const unsigned int c : level_set.owned_region)
-      laplacian[c] = fluid.density / dt * divergence[c];
-    phase.reset(); // the solve has its own phases
-    pressure_problem.timer_output = mpm.timer;
-    pressure_problem.solve(table, level_set, laplacian);
+    phase.reset(); // the solves have their own phases
+    solve_for_pressure(dt, report_pressure);
     phase.emplace(mpm.timer, "pressure gradient");
 
     // 5: v = v* - dt / rho grad p at the nodes with mass (eq. 25).

@@ -40,16 +40,27 @@ namespace impm
         // an obstacle's convex corner keeps its v* for the cells beside the
         // wall's plane (doc/incompressible_mpm.md, "Walls in the
         // projection").
-        unsigned int walls = 0;
+        // An inflow face's normal component is the Inflow velocity (the
+        // flux that enters), its tangential ones v*, as on the walls.
+        unsigned int walls = 0, inflow = 0;
         for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
           if (f->neighbor < 0 && !pressure_problem.air_behind(f->boundary_id))
-            walls |= 1u << (2 * f->direction + f->upper);
+            (pressure_problem.boundary_types[f->boundary_id] ==
+                 BoundaryType::inflow ?
+               inflow :
+               walls) |= 1u << (2 * f->direction + f->upper);
         double sum = 0; // eq. 29 at the centre: dN/dx_d = +-(1/2)^(dim-1)/h_d
         for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
           for (unsigned int d = 0; d < dim; ++d)
-            if ((walls & (1u << (2 * d + ((vertex >> d) & 1)))) == 0)
+            {
+              const unsigned int bit = 1u << (2 * d + ((vertex >> d) & 1));
+              if ((walls & bit) != 0)
+                continue;
+              const auto dof = cell_dofs[c][vertex][d];
               sum += (((vertex >> d) & 1) ? 1. : -1.) / table.extents[c][d] *
-                     v(cell_dofs[c][vertex][d]);
+                     ((inflow & bit) != 0 ? grid.inflow_velocity(dof) :
+                                            v(dof));
+            }
         div[c] = half_power * sum;
       }
   }
@@ -58,6 +69,8 @@ namespace impm
   void
   IncompressibleMPM<dim>::nodal_pressure_gradient(Vector &grad)
   {
+    // The projection's pressure (eq. 28), not the reported one
+    // (doc/incompressible_mpm.md, "The pressure of the increment").
     const auto &p        = pressure_problem.pressure;
     const auto &phi      = level_set.phi;
     const auto &type     = level_set.type;

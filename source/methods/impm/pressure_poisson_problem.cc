@@ -164,6 +164,7 @@ namespace impm
           n_fluid += table.owned[c];
         }
     const int n_global_fluid = Utilities::MPI::sum(n_fluid, comm);
+    n_global_fluid_cells     = n_global_fluid;
     // After the warm start has read it: air holds p = 0.
     const auto clear_pressure = [&]() {
       if (fresh)
@@ -497,6 +498,73 @@ namespace impm
   }
 
   template <int dim>
+  unsigned int
+  PressurePoissonProblem<dim>::solve_residual(
+    const CellTable<dim>      &table,
+    const LevelSet<dim>       &level_set,
+    const std::vector<double> &laplacian,
+    std::vector<double>       &result)
+  {
+    Timer      cg_timer;
+    PhaseTimer phase(timer_output, "CG");
+    // No fluid at the last solve(), which then built no matrix.
+    if (n_global_fluid_cells == 0 || global_index.size() != table.n_cells() ||
+        matrix.m() == 0 || !preconditioner)
+      return 0;
+    for (const unsigned int c : level_set.owned_region)
+      {
+        const int row = global_index[c];
+        if (row < 0)
+          continue;
+        double b = 0;
+        if (fluid[c])
+          {
+            double volume = 1;
+            for (unsigned int d = 0; d < dim; ++d)
+              volume *= table.extents[c][d];
+            b = -volume * laplacian[c];
+          }
+        rhs(row) = b;
+      }
+    // From zero, not from the last step's: a resumed run (which does not
+    // keep it) and one refined in between solve the same.
+    solution = 0;
+    rhs.compress(VectorOperation::insert);
+    const double rhs_norm   = rhs.l2_norm();
+    unsigned int iterations = 0;
+    if (rhs_norm > 0)
+      {
+        SolverControl control(maximum_iterations,
+                              relative_tolerance * rhs_norm,
+                              /*log_history=*/false,
+                              /*log_result=*/false);
+        SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
+        try
+          {
+            cg.solve(matrix, solution, rhs, *preconditioner);
+          }
+        catch (const SolverControl::NoConvergence &e)
+          {
+            throw_not_converged(n_global_fluid_cells,
+                                e.last_step,
+                                e.last_residual,
+                                relative_tolerance * rhs_norm);
+          }
+        iterations = control.last_step();
+      }
+    else
+      solution = 0;
+    for (const unsigned int c : level_set.owned_region)
+      if (fluid[c])
+        result[c] = rhs_norm > 0 ? solution(global_index[c]) : 0.;
+    table.exchange_to_ghosts(result);
+    residual_iterations += iterations;
+    ++n_residual_solves;
+    cg_time += cg_timer.wall_time();
+    return iterations;
+  }
+
+  template <int dim>
   void
   PressurePoissonProblem<dim>::save(SavedState &state) const
   {
@@ -510,6 +578,8 @@ namespace impm
     state.set("pressure_n_supersets", n_supersets);
     state.set("pressure_n_recomputes", n_recomputes);
     state.set("pressure_last_iterations", last_iterations);
+    state.set("pressure_residual_iterations", residual_iterations);
+    state.set("pressure_n_residual_solves", n_residual_solves);
   }
 
   template <int dim>
@@ -527,6 +597,13 @@ namespace impm
     n_supersets       = state.get_count("pressure_n_supersets", most);
     n_recomputes      = state.get_count("pressure_n_recomputes", most);
     last_iterations   = state.get_count("pressure_last_iterations", most);
+    // Checkpoints from before the split projection have none.
+    if (state.has("pressure_n_residual_solves"))
+      {
+        residual_iterations = state.get_count("pressure_residual_iterations");
+        n_residual_solves =
+          state.get_count("pressure_n_residual_solves", most);
+      }
   }
 
   template <int dim>

@@ -32,6 +32,13 @@ namespace impm
 
       void
       update_cell_fields() override;
+      void
+      initialize_state() override;
+      void
+      set_output_after_step(const bool output) override
+      {
+        impm.report_pressure = output;
+      }
 
       void
       update_free_surface() override;

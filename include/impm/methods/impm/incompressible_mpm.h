@@ -86,6 +86,32 @@ namespace impm
     double
     step(const std::function<double()> &choose_time_step, const double time);
 
+    /// The pressure of the scene at t = 0 (the first step's solve, without
+    /// the step), into reported_pressure() and the points' stress.
+    void
+    initialize_pressure();
+
+    /**
+     * The cell pressure the run reports (cells, probes, the points' stress,
+     * statistics): after a step that ends in an output (`report_pressure`)
+     * with another dt than the last, laplacian p = rho div a + (rho /
+     * dt_last) div v^n, which does not depend on dt (before the first step,
+     * the forces' alone); otherwise (between outputs, after a change of the
+     * grid) the projection's pressure of eq. 28, laplacian p = (rho / dt)
+     * div v*, the same when dt = dt_last (doc/incompressible_mpm.md, "The
+     * pressure of the increment").
+     */
+    const std::vector<double> &
+    reported_pressure() const
+    {
+      return pressure_of_forces_generation == table.generation &&
+                 pressure_of_forces_current ?
+               pressure_of_forces :
+               pressure_problem.pressure;
+    }
+    /// Set before each step's solve: whether the step ends in an output.
+    bool report_pressure = false;
+
     /**
      * The largest step with CFL number @p cfl: the smaller of the advective
      * limit (a point at speed v accelerating with a moves at most cfl
@@ -187,6 +213,14 @@ namespace impm
     /// PIC/FLIP, RK3-TVD and the stress update.
     void
     grid_to_particles(const double dt);
+    /// The step's solve from `divergence` (div v*), and with @p report the
+    /// reported pressure from a second one (div v^n).
+    void
+    solve_for_pressure(const double dt, const bool report);
+    std::vector<double>       pressure_of_forces;
+    std::vector<unsigned int> pressure_of_forces_cells;
+    unsigned int              pressure_of_forces_generation = ~0u;
+    bool                      pressure_of_forces_current    = false;
     /// The grid velocity at @p x, found in cell @p c or a vertex neighbour.
     Tensor<1, dim>
     velocity_at(const unsigned int c, const Point<dim> &x) const;
@@ -205,7 +239,10 @@ namespace impm
       std::array<std::array<types::global_dof_index, dim>, (1u << dim)>>
                         cell_dofs;
     unsigned int        dof_cache_generation = 0;
-    std::vector<double> divergence, laplacian;
+    /// div v* and div v^n at the cell centres (eq. 29), and the right-hand
+    /// sides of the two solves of a step.
+    std::vector<double> divergence, kept_divergence, laplacian,
+      kept_laplacian;
     Vector              gradient, weight, fluid_node;
     /// v* with the hanging nodes beside a wall interpolated from their
     /// masters before the walls' conditions: the divergence's input.

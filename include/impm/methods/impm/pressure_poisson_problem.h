@@ -91,6 +91,24 @@ namespace impm
           const LevelSet<dim>       &level_set,
           const std::vector<double> &laplacian);
 
+    /**
+     * The second solve of a step, with the matrix and preconditioner of the
+     * last solve(): the right-hand side @p laplacian alone, zero at the
+     * surface (p_fs = 0), into the fluid cells of @p result (owned ones,
+     * then the ghosts from their owners; the others keep their values:
+     * @p result is sized to the table and holds 0 there). iMPM takes from `pressure` the part of the
+     * projection that removes the divergence v^n brought from the last step
+     * and divides it by that step's dt instead (doc/incompressible_mpm.md,
+     * "The pressure of the increment"). CG starts from zero. Returns the CG
+     * iterations; throws
+     * RunFailure when CG does not converge.
+     */
+    unsigned int
+    solve_residual(const CellTable<dim>      &table,
+                   const LevelSet<dim>       &level_set,
+                   const std::vector<double> &laplacian,
+                   std::vector<double>       &result);
+
     /// p_fs (eq. 41-43) at the crossing theta of the way from fluid cell
     /// `fluid` to air cell `air` (-1: air behind a box face, theta = 1/2);
     /// p_fs = p_air = 0 without surface tension.
@@ -146,6 +164,9 @@ namespace impm
     unsigned long long total_iterations  = 0;
     unsigned long long total_fluid_cells = 0;
     unsigned int       n_solves          = 0;
+    /// The same for the solves of solve_residual().
+    unsigned long long residual_iterations = 0;
+    unsigned int       n_residual_solves   = 0;
     /// The run's per-phase timer (assembly, AMG set-up, CG); none when null.
     TimerOutput *timer_output = nullptr;
     unsigned int       n_setups          = 0;
@@ -186,6 +207,8 @@ namespace impm
     /// list of those cells, and the grid generation both were filled for.
     std::vector<unsigned char>               fluid;
     std::vector<unsigned int>                fluid_cells;
+    /// Fluid cells of the last solve(), all ranks.
+    int                                      n_global_fluid_cells = 0;
     unsigned int                             fill_generation = ~0u;
     /// The matrix row of each cell of the superset, -1 elsewhere.
     std::vector<int>                         global_index;
