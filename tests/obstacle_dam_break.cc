@@ -68,14 +68,6 @@ subsection Postprocess
 end
 )";
 
-  std::string
-  with(std::string prm, const std::string &old_line, const std::string &line)
-  {
-    const auto at = prm.find(old_line);
-    AssertThrow(at != std::string::npos, ExcInternalError());
-    return prm.replace(at, old_line.size(), line);
-  }
-
   void
   run_and_check(const std::string &prm,
                 const std::string &name,

@@ -62,6 +62,17 @@ subsection Time stepping
 end
 )";
 
+/// @p prm with its first occurrence of @p old_text replaced by @p text
+/// (a variant of a test's scene); the text must be there.
+inline std::string
+with(std::string prm, const std::string &old_text, const std::string &text)
+{
+  const auto at = prm.find(old_text);
+  AssertThrow(at != std::string::npos,
+              ExcMessage("the scene has no <" + old_text + ">"));
+  return prm.replace(at, old_text.size(), text);
+}
+
 template <int dim>
 std::unique_ptr<impm::Simulator<dim>>
 make_simulator(const std::string &prm_text, const std::string &folder, std::ostream &progress)

@@ -56,6 +56,11 @@ namespace impm
     adaptive.parse_parameters(prm);
     material = create_material_model<dim>(prm);
     points.parse_parameters(prm, input_directory);
+    // The inflow's sites at the regular seeding's spacing of Cell size.
+    grid.inflow.build_sites(grid.boundary_types,
+                            grid.lower_corner,
+                            grid.upper_corner,
+                            grid.cell_size / points.particles_per_cell);
     time_stepping.parse_parameters(prm);
     postprocessors.parse_parameters(prm);
     checkpoint.parse_parameters(prm);
@@ -184,12 +189,22 @@ namespace impm
       const double formula_start = wall_clock();
       const double size          = method->stable_time_step();
       time_step_wall_time += wall_clock() - formula_start;
-      return time.choose_time_step(size);
+      const double dt = time.choose_time_step(size);
+      method->set_output_after_step(time.step_ends_in_output());
+      return dt;
     };
     try
       {
         body_force.update(time.time); // b(t^n) for the whole step
+        if (grid.inflow.exists()) // the inflow's nodal velocity at t^n
+          grid.set_inflow_time(time.time);
         time.set_taken_time_step(method->step(choose_time_step, time.time));
+        if (grid.inflow.exists())
+          points.inject(grid,
+                        cells,
+                        time.time,
+                        time.dt,
+                        material->reference_density());
       }
     catch (const RunFailure &)
       {

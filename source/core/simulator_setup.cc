@@ -32,7 +32,10 @@ namespace impm
     // next step that is a multiple of Interval adapts and balances it, as
     // the uninterrupted run would.
     if (!checkpoint.resume)
-      adapt_grid(/*initial=*/true);
+      {
+        adapt_grid(/*initial=*/true);
+        method->initialize_state();
+      }
     postprocessors.initialize(state());
 
     // The output directory, created by rank 0; a failure stops every rank.
@@ -57,6 +60,8 @@ namespace impm
                                         "n_cells",
                                         "wall_time",
                                         "n_removed"};
+    if (grid.inflow.exists())
+      columns.push_back("n_injected");
     for (const auto &c : postprocessors.column_names())
       columns.push_back(c);
     statistics = std::make_unique<StatisticsFile>(directory + "/statistics.csv",
@@ -165,6 +170,8 @@ namespace impm
       static_cast<double>(grid.n_box_cells),
       wall_clock() - start_wall_time,
       static_cast<double>(points.n_removed())};
+    if (grid.inflow.exists())
+      row.push_back(static_cast<double>(points.n_injected()));
     for (const double v : postprocessors.values(state()))
       row.push_back(v);
     for (const std::string &column : statistics->add_row(row))
@@ -271,6 +278,7 @@ namespace impm
     s.set("dimension", dim);
     s.set_string("method", method_name(parameters.method));
     grid.save(s);
+    grid.inflow.save(s);
     points.save(s);
     time_control->save(s);
     s.set("wall_time", wall_clock() - start_wall_time);
@@ -312,6 +320,7 @@ namespace impm
         ". Checkpoint/Resume = true needs the Dimension and Method of the "
         "checkpoint.");
     grid.check_saved(s);
+    grid.inflow.load(s);
     points.load(s); // checks the property layout before the forest is read
     const auto fields =
       checkpoint.load_forest(grid,

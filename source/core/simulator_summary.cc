@@ -40,6 +40,10 @@ namespace impm
                           << adaptive.n_merged << " merged away; "
                           << grid.n_box_cells
                           << " cells at the end)";
+        if (points.n_injected() > 0)
+          progress_stream << ", " << points.n_injected()
+                          << " material points injected through inflow "
+                             "faces";
         if (points.n_removed() > 0)
           progress_stream << ", " << points.n_removed()
                           << " material points left through open boundaries";

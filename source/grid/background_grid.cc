@@ -13,6 +13,7 @@
 #include <impm/core/exceptions.h>
 #include <impm/core/parameter_tools.h>
 
+#include <algorithm>
 #include <cmath>
 #include <unistd.h>
 #include <limits>
@@ -82,13 +83,16 @@ namespace impm
           prm.declare_entry(
             face_name(face),
             "no slip",
-            Patterns::Selection("no slip|free slip|fixed|free|open"),
+            Patterns::Selection("no slip|free slip|fixed|free|open|inflow"),
             "Velocity condition on the " + face_name(face) +
               " face: no slip and fixed set the velocity to zero, "
               "free slip its normal component, free and open set "
-              "nothing; material points that leave through an open "
+              "nothing, inflow sets it to the Inflow velocity and "
+              "injects the material that enters (doc/geometry.md); "
+              "material points that leave through an open "
               "face are removed and counted, through any other face "
               "the run fails.");
+        Inflow<dim>::declare_parameters(prm);
       }
       prm.leave_subsection();
       prm.enter_subsection("Static refinement");
@@ -150,6 +154,7 @@ namespace impm
     prm.enter_subsection("Boundary");
     for (unsigned int face = 0; face < 2 * dim; ++face)
       boundary_types[face] = parse_boundary_type(prm.get(face_name(face)));
+    inflow.parse_parameters(prm);
     prm.leave_subsection();
     obstacle.parse_parameters(prm);
     boundary_types[2 * dim] = obstacle.boundary_type;
@@ -259,6 +264,9 @@ namespace impm
     // VectorTools::interpolate_boundary_values sets them: dofs already
     // constrained (hanging) keep their constraint.
     std::vector<types::global_dof_index> face_dofs(fe.n_dofs_per_face());
+    // The inflow faces' dofs with their vertex, taken after the walls: a
+    // node shared with a wall keeps the wall's condition.
+    std::vector<InflowDof> inflow_nodes;
     for (const auto &cell : dof_handler.active_cell_iterators())
       {
         if (cell->is_artificial() || is_solid(cell))
@@ -280,6 +288,16 @@ namespace impm
                 case BoundaryType::free_slip:
                   fixed[face / 2] = true;
                   break;
+                case BoundaryType::inflow:
+                  cell->face(face)->get_dof_indices(face_dofs);
+                  for (unsigned int i = 0; i < face_dofs.size(); ++i)
+                    inflow_nodes.push_back(
+                      {face_dofs[i],
+                       0,
+                       fe.face_system_to_component_index(i).first,
+                       cell->face(face)->vertex(
+                         fe.face_system_to_component_index(i).second)});
+                  continue;
                 case BoundaryType::free:
                 case BoundaryType::open:
                   continue;
@@ -301,11 +319,81 @@ namespace impm
                                           partitioner);
     local_velocity_constraints.reinit(velocity_constraints, partitioner);
 
+    // The inflow's nodes are not lines of velocity_constraints: their values
+    // change with time, and a hanging node on the face interpolates them
+    // (NodalConstraints::set_prescribed_values).
+    inflow_dofs.clear();
+    for (InflowDof node : inflow_nodes)
+      if (!velocity_constraints.is_constrained(node.dof))
+        {
+          node.local = partitioner.global_to_local(node.dof);
+          inflow_dofs.push_back(node);
+        }
+    std::sort(inflow_dofs.begin(),
+              inflow_dofs.end(),
+              [](const auto &a, const auto &b) { return a.dof < b.dof; });
+    inflow_dofs.erase(std::unique(inflow_dofs.begin(),
+                                  inflow_dofs.end(),
+                                  [](const auto &a, const auto &b) {
+                                    return a.dof == b.dof;
+                                  }),
+                      inflow_dofs.end());
+    set_inflow_time(inflow_time);
+
     types::global_cell_index box_cells = 0;
     for (const auto &cell : triangulation->active_cell_iterators())
       if (cell->is_locally_owned() && !is_solid(cell))
         ++box_cells;
     n_box_cells = Utilities::MPI::sum(box_cells, communicator);
+  }
+
+  template <int dim>
+  void
+  BackgroundGrid<dim>::set_inflow_time(const double time)
+  {
+    inflow_time = time;
+    std::vector<std::pair<unsigned int, double>> owned;
+    for (InflowDof &node : inflow_dofs)
+      {
+        node.value = inflow.velocity(node.vertex, time)[node.component];
+        if (locally_owned_dofs.is_element(node.dof))
+          owned.emplace_back(node.local, node.value);
+      }
+    local_velocity_constraints.set_prescribed_values(std::move(owned));
+  }
+
+  template <int dim>
+  double
+  BackgroundGrid<dim>::inflow_velocity(
+    const types::global_dof_index dof) const
+  {
+    const auto value_of = [this](const types::global_dof_index i,
+                                 double                       &value) {
+      const auto node = std::lower_bound(
+        inflow_dofs.begin(),
+        inflow_dofs.end(),
+        i,
+        [](const InflowDof &a, const types::global_dof_index b) {
+          return a.dof < b;
+        });
+      if (node == inflow_dofs.end() || node->dof != i)
+        return false;
+      value = node->value;
+      return true;
+    };
+    double value = 0;
+    if (value_of(dof, value))
+      return value;
+    // A node of the face that a wall or a hanging-node line holds: the
+    // line's value from its masters (inflow nodes, or wall nodes at 0).
+    Assert(velocity_constraints.is_constrained(dof),
+           ExcMessage("not a dof of an inflow face"));
+    value = velocity_constraints.get_inhomogeneity(dof);
+    for (const auto &[master, weight] :
+         *velocity_constraints.get_constraint_entries(dof))
+      if (double m = 0; value_of(master, m))
+        value += weight * m;
+    return value;
   }
 
   template <int dim>

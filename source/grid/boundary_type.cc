@@ -16,6 +16,8 @@ namespace impm
       return BoundaryType::free;
     if (name == "open")
       return BoundaryType::open;
+    if (name == "inflow")
+      return BoundaryType::inflow;
     throw InputError("unknown boundary type <" + name + ">");
   }
 
@@ -34,6 +36,8 @@ namespace impm
           return "free";
         case BoundaryType::open:
           return "open";
+        case BoundaryType::inflow:
+          return "inflow";
       }
     return "";
   }

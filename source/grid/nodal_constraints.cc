@@ -42,6 +42,8 @@ namespace impm
   void
   NodalConstraints::distribute(Vector &vector) const
   {
+    for (const auto &[row, value] : prescribed)
+      vector.local_element(row) = value;
     if (fallback != nullptr)
       {
         fallback->distribute(vector);

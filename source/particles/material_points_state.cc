@@ -11,6 +11,7 @@ namespace impm
   {
     state.set("n_properties", double(Props::n_properties));
     state.set("n_removed", double(n_removed_total));
+    state.set("n_injected", double(n_injected_total));
     state.set("moved_since_compaction", double(moved_since_compaction));
   }
 
@@ -25,6 +26,9 @@ namespace impm
                        " stores another set of particle properties (written "
                        "by another version of impm).");
     n_removed_total        = state.get_count("n_removed");
+    // Checkpoints from before the inflow faces have none.
+    n_injected_total =
+      state.has("n_injected") ? state.get_count("n_injected") : 0;
     moved_since_compaction = state.get_count("moved_since_compaction");
   }
 

@@ -16,6 +16,7 @@
 #include <impm/checkpoint/saved_state.h>
 #include <impm/grid/boundary_type.h>
 #include <impm/grid/nodal_constraints.h>
+#include <impm/grid/inflow.h>
 #include <impm/grid/obstacle.h>
 
 #include <array>
@@ -176,6 +177,17 @@ namespace impm
     dof_cell(
       const typename Triangulation<dim>::active_cell_iterator &cell) const;
 
+    /// Sets the inflow faces' nodal velocities, the conditions that
+    /// local_velocity_constraints.distribute() applies, to the Inflow
+    /// velocity at @p time (each step: the step's start, as the body force).
+    void
+    set_inflow_time(const double time);
+
+    /// The velocity condition of an inflow face's node (a locally relevant
+    /// dof of inflow_dofs), as set by set_inflow_time().
+    double
+    inflow_velocity(const types::global_dof_index dof) const;
+
     /// The face (boundary id) through which a point outside the box left.
     unsigned int
     exit_face(const Point<dim> &p) const;
@@ -225,6 +237,20 @@ namespace impm
     /// The box's faces (deal.II's face numbers), then the obstacle's.
     std::array<BoundaryType, 2 * dim + 1> boundary_types;
     Obstacle<dim>                         obstacle;
+    /// The faces of type inflow: their velocity and injection sites.
+    Inflow<dim>                           inflow;
+    /// The locally relevant dofs of inflow faces that no other condition
+    /// (a wall's, a hanging node's) holds, sorted by dof.
+    struct InflowDof
+    {
+      types::global_dof_index dof;
+      unsigned int            local; // in the nodal vectors' local storage
+      unsigned int            component;
+      Point<dim>              vertex;
+      double                  value = 0;
+    };
+    std::vector<InflowDof>                inflow_dofs;
+    double                                inflow_time = 0;
     unsigned int                      static_refinement_levels = 0;
     Functions::ParsedFunction<dim>    static_refinement_region;
     std::string                       static_refinement_expression;

@@ -12,7 +12,8 @@ namespace impm
     free_slip,
     fixed,
     free,
-    open
+    open,
+    inflow
   };
 
   BoundaryType

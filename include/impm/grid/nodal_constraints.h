@@ -39,6 +39,18 @@ namespace impm
     void
     distribute(Vector &vector) const;
 
+    /// Entries (local index of a locally owned entry, value) that
+    /// distribute() sets first, before the lines, so that a line may read
+    /// them as masters: the inflow faces' velocities, which change with
+    /// time and are not lines of the AffineConstraints (a closed
+    /// AffineConstraints object folds a master's inhomogeneity into the
+    /// lines that read it).
+    void
+    set_prescribed_values(std::vector<std::pair<unsigned int, double>> values)
+    {
+      prescribed = std::move(values);
+    }
+
   private:
     struct Line
     {
@@ -48,6 +60,7 @@ namespace impm
     };
     std::vector<Line>                            lines;
     std::vector<std::pair<unsigned int, double>> entries;
+    std::vector<std::pair<unsigned int, double>> prescribed;
     bool                                         ghost_masters = false;
     /// A master outside the locally relevant entries: deal.II's distribute.
     const AffineConstraints<double> *fallback = nullptr;

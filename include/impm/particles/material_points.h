@@ -133,6 +133,28 @@ namespace impm
     std::vector<unsigned int>
     occupied_cells(const bool with_ghosts = false) const;
 
+    /**
+     * Injects the material that entered through the inflow faces in the
+     * step of size @p dt that began at @p time (Inflow::advance), as points
+     * of @p density at the sites' spacing with the Inflow velocity at
+     * time + dt, each on the rank that owns its cell. Collective; the ids
+     * follow every id in use in the sites' order, so that they do not
+     * depend on the partition. RunFailure when a point's cell is not found.
+     */
+    void
+    inject(BackgroundGrid<dim>       &grid,
+           CellTable<dim>            &table,
+           const double               time,
+           const double               dt,
+           const double               density);
+
+    /// Points injected through inflow faces so far (all ranks).
+    unsigned long long
+    n_injected() const
+    {
+      return n_injected_total;
+    }
+
     /// Particles removed through open faces so far (all ranks).
     unsigned long long
     n_removed() const
@@ -183,6 +205,11 @@ namespace impm
     std::string        region_expression;
     std::string        initial_velocity_expression;
     unsigned long long n_removed_total = 0;
+    unsigned long long n_injected_total = 0;
+    /// Per inflow face, per site: the box cell (owned or ghost) whose
+    /// face holds the site, or -1; rebuilt when the cell table changes.
+    std::vector<std::vector<int>> site_cells;
+    unsigned int                  site_cells_generation = ~0u;
     /// Points moved to another cell (all ranks) since the memory was last
     /// compacted.
     unsigned long long moved_since_compaction = 0;
