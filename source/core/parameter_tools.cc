@@ -5,6 +5,7 @@
 #include <impm/core/parameter_tools.h>
 
 #include <algorithm>
+#include <cctype>
 #include <iostream>
 #include <sstream>
 
@@ -39,6 +40,27 @@ namespace impm
           }
       }
     return out;
+  }
+
+  bool
+  entry_was_set(const dealii::ParameterHandler &prm, const std::string &path)
+  {
+    // ParameterHandler's key: each part mangled (a character other than a
+    // letter or digit becomes _ and two hex digits), joined by '.'.
+    std::string key;
+    for (const char c : path)
+      if (c == '/')
+        key += '.';
+      else if (std::isalnum(static_cast<unsigned char>(c)))
+        key += c;
+      else
+        {
+          static const char hex[] = "0123456789abcdef";
+          key += '_';
+          key += hex[static_cast<unsigned char>(c) / 16];
+          key += hex[static_cast<unsigned char>(c) % 16];
+        }
+    return prm.get_entries_wrongly_not_set().count(key) == 0;
   }
 
   std::string

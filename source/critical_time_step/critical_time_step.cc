@@ -92,7 +92,13 @@ namespace impm
       "remapped updated particle momentum (more stable, seed 2 section "
       "4.2); moving mesh: fully Lagrangian, the grid moves with the points "
       "and they keep their cells (section 2.2, the verification mode: a FEM "
-      "with the points as quadrature points; USL's stress update).");
+      "with the points as quadrature points; USL's stress update). Not "
+      "set: USL with Method = explicit (seed 2's scheme), MUSL with "
+      "Method = WCMPM (USL is unstable for the weakly compressible fluid, "
+      "doc/incompressible_mpm.md); iMPM does not use it.",
+      // has_to_be_set: ParameterHandler then records whether the input
+      // gave it, for the default per method (parse_parameters).
+      true);
     prm.declare_entry(
       "Critical time step formula",
       "original",
@@ -132,10 +138,13 @@ namespace impm
   void
   CriticalTimeStep<dim>::parse_parameters(ParameterHandler &prm)
   {
+    const bool weakly_compressible = prm.get("Method") == "WCMPM";
     prm.enter_subsection("Time stepping");
     for (const StressUpdateScheme s : all_stress_update_schemes)
       if (stress_update_scheme_name(s) == prm.get("Scheme"))
         scheme = s;
+    if (weakly_compressible && !entry_was_set(prm, "Time stepping/Scheme"))
+      scheme = StressUpdateScheme::MUSL;
     const std::string name   = prm.get("Critical time step formula");
     formula                  = name == "original"
                                  ? CriticalTimeStepFormula::original

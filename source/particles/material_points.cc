@@ -477,14 +477,18 @@ namespace impm
         else if (!grid.box_contains(x))
           {
             const unsigned int face = grid.exit_face(x);
-            if (grid.boundary_types[face] != BoundaryType::open)
+            // An inflow face whose velocity points out of the box is an
+            // outlet at that velocity (doc/geometry.md, "Inflow").
+            if (grid.boundary_types[face] != BoundaryType::open &&
+                grid.boundary_types[face] != BoundaryType::inflow)
               failure << "material point " << p->get_id() << " at (" << x
                       << ") left the domain through the "
                       << BackgroundGrid<dim>::face_name(face)
                       << " boundary (type '"
                       << boundary_type_name(grid.boundary_types[face])
-                      << "', only 'open' lets material out) at time " << time
-                      << ". ";
+                      << "', only 'open' and 'inflow' let material out) at "
+                         "time "
+                      << time << ". ";
             else
               ++removed;
           }

@@ -105,6 +105,15 @@ namespace impm
                        const std::string &fallback);
 
   /**
+   * True when the input (the file or a --set) gave the entry @p path
+   * ("Time stepping/Scheme"), declared with has_to_be_set = true:
+   * ParameterHandler records which of those entries were set. For a
+   * default that depends on another parameter (doc/parameters.md).
+   */
+  bool
+  entry_was_set(const dealii::ParameterHandler &prm, const std::string &path);
+
+  /**
    * Applies a --set override 'Subsection/Subsection/Name=value'.
    * Throws InputError naming the override when the entry does not exist or
    * the value does not match its pattern.
