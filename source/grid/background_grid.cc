@@ -348,6 +348,21 @@ namespace impm
   }
 
   template <int dim>
+  bool
+  BackgroundGrid<dim>::holds_at_wall(const unsigned int face,
+                                     const Point<dim>  &x) const
+  {
+    if (boundary_types[face] != BoundaryType::inflow)
+      return true;
+    const unsigned int normal = face / 2;
+    Point<dim>         on_face = x;
+    on_face[normal] = face % 2 ? upper_corner[normal] : lower_corner[normal];
+    const double outward = (face % 2 ? 1. : -1.) *
+                           inflow.velocity(on_face, inflow_time)[normal];
+    return !(outward > 0);
+  }
+
+  template <int dim>
   void
   BackgroundGrid<dim>::set_inflow_time(const double time)
   {

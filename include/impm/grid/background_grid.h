@@ -188,6 +188,14 @@ namespace impm
     double
     inflow_velocity(const types::global_dof_index dof) const;
 
+    /// False where a point at @p x that crossed the wall face @p face may
+    /// leave: an inflow face whose Inflow velocity at the face point
+    /// nearest @p x points out of the box at the step's start is an outlet
+    /// there (doc/geometry.md, "Inflow"). The position updates put a point
+    /// that crossed a wall back on it where this is true.
+    bool
+    holds_at_wall(const unsigned int face, const Point<dim> &x) const;
+
     /// The face (boundary id) through which a point outside the box left.
     unsigned int
     exit_face(const Point<dim> &p) const;

@@ -317,9 +317,11 @@ namespace impm
       Point<dim> x = it->get_location() + dt * values.velocity;
       for (unsigned int d = 0; d < dim; ++d)
         {
-          if (wall[2 * d] && x[d] < grid.lower_corner[d])
+          if (wall[2 * d] && x[d] < grid.lower_corner[d] &&
+              grid.holds_at_wall(2 * d, x))
             x[d] = grid.lower_corner[d];
-          if (wall[2 * d + 1] && x[d] > grid.upper_corner[d])
+          if (wall[2 * d + 1] && x[d] > grid.upper_corner[d] &&
+              grid.holds_at_wall(2 * d + 1, x))
             x[d] = grid.upper_corner[d];
         }
       it->set_location(x);

@@ -159,9 +159,11 @@ namespace impm
         (1. / 3.) * x0 + (2. / 3.) * (x2 + dt * velocity_at(c, x2));
       for (unsigned int d = 0; d < dim; ++d)
         {
-          if (closed[2 * d] && x[d] < grid.lower_corner[d])
+          if (closed[2 * d] && x[d] < grid.lower_corner[d] &&
+              grid.holds_at_wall(2 * d, x))
             x[d] = grid.lower_corner[d];
-          if (closed[2 * d + 1] && x[d] > grid.upper_corner[d])
+          if (closed[2 * d + 1] && x[d] > grid.upper_corner[d] &&
+              grid.holds_at_wall(2 * d + 1, x))
             x[d] = grid.upper_corner[d];
         }
       for (unsigned int d = 0; d < dim; ++d)
