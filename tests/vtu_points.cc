@@ -11,7 +11,7 @@
 // the run's grid: its cells are exactly the owned cells with nodal mass at
 // a vertex, each a VTK quad whose vertices are the cell's in VTK's order,
 // no vertex is written twice, and every value equals the engine's nodal
-// velocity and mass at that vertex and the cell's refinement level, rank,
+// velocity and mass (a scalar) at that vertex and the cell's refinement level, rank,
 // pressure, level set and type, rounded to Float32. On 1 and 2 ranks (each
 // rank reads its own pieces).
 #include <deal.II/base/mpi.h>
@@ -23,6 +23,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <zlib.h>
@@ -140,7 +141,7 @@ end
   const auto         velocity     = as<float>(arrays.at("velocity"));
   const auto         pressure     = as<float>(arrays.at("pressure"));
   const auto         stress_xy    = as<float>(arrays.at("stress_xy"));
-  const auto         id           = as<float>(arrays.at("id"));
+  const auto         id = as<std::int64_t>(arrays.at("id"));
   const auto         ranks        = as<float>(arrays.at("rank"));
   const auto         connectivity = as<std::int32_t>(arrays.at("connectivity"));
   const auto         offsets      = as<std::int32_t>(arrays.at("offsets"));
@@ -170,7 +171,6 @@ end
             0.f,
             float(-trace(sigma) / dim),
             float(q[Props::stress + 2]),
-            float(p.get_id()),
             float(rank)};
           const float written[] = {points[3 * i],
                                    points[3 * i + 1],
@@ -180,10 +180,10 @@ end
                                    velocity[3 * i + 2],
                                    pressure[i],
                                    stress_xy[i],
-                                   id[i],
                                    ranks[i]};
-          for (unsigned int k = 0; k < 10; ++k)
+          for (unsigned int k = 0; k < 9; ++k)
             wrong += expected[k] != written[k];
+          wrong += id[i] != static_cast<std::int64_t>(p.get_id());
           ++i;
         }
     }
@@ -233,7 +233,8 @@ end
     seen_vertices.insert({g_points[3 * i], g_points[3 * i + 1]});
   const bool unique = seen_vertices.size() == g_points.size() / 3;
   bool       same_cells = n_cells == expected_cells.size() &&
-                    g_conn.size() == 4 * n_cells;
+                    g_conn.size() == 4 * n_cells &&
+                    g_mass.size() == g_points.size() / 3;
   unsigned int g_wrong = 0;
   const unsigned int vtk_order[4] = {0, 1, 3, 2};
   for (unsigned int k = 0; same_cells && k < n_cells; ++k)
@@ -265,8 +266,9 @@ end
               g_wrong += g_points[3 * j + d] != float(cell->vertex(dealii)[d]);
               const auto i = dof_cell->vertex_dof_index(dealii, d);
               g_wrong += g_velocity[3 * j + d] != float(velocity_nodes(i));
-              g_wrong += g_mass[3 * j + d] != float(mass_nodes(i));
             }
+          g_wrong += g_mass[j] != float(mass_nodes(
+                                    dof_cell->vertex_dof_index(dealii, 0)));
         }
       g_wrong += g_cell["refinement_level"][k] !=
                  float(grid.refinement_level(cell));
@@ -284,4 +286,37 @@ end
           << yes_no(Utilities::MPI::min(int(unique), comm) == 1)
           << "; values that differ from the grid's (Float32): "
           << Utilities::MPI::sum(g_wrong, comm) << std::endl;
+
+  // The .pvtu records, which ParaView reads first, declare the pieces'
+  // arrays as the pieces hold them.
+  if (rank == 0)
+    {
+      const auto newest_record = [](const std::string &prefix) {
+        std::string newest;
+        for (const auto &entry :
+             std::filesystem::directory_iterator("vtu_points"))
+          {
+            const std::string name = entry.path().filename().string();
+            if (name.rfind(prefix, 0) == 0 &&
+                name.size() > 5 && name.substr(name.size() - 5) == ".pvtu" &&
+                name > newest)
+              newest = name;
+          }
+        std::ifstream      in("vtu_points/" + newest);
+        std::ostringstream text;
+        text << in.rdbuf();
+        return text.str();
+      };
+      const std::string points_record = newest_record("particles_");
+      const std::string grid_record   = newest_record("grid_");
+      deallog << "records: id declared Int64: "
+              << yes_no(points_record.find(
+                          "<PDataArray type=\"Int64\" Name=\"id\"") !=
+                        std::string::npos)
+              << "; nodal_mass declared a scalar: "
+              << yes_no(grid_record.find(
+                          "Name=\"nodal_mass\" format=\"ascii\"") !=
+                        std::string::npos)
+              << std::endl;
+    }
 }

@@ -5,6 +5,7 @@
 #include <deal.II/grid/reference_cell.h>
 
 #include <deal.II/numerics/data_out.h>
+#include <deal.II/numerics/data_postprocessor.h>
 
 #include <impm/core/exceptions.h>
 #include <impm/particles/particle_properties.h>
@@ -42,18 +43,14 @@ namespace impm
     class ParticlePatches : public DataOutInterface<0, dim>
     {
     public:
-      /// With @p with_patches false only the names (for the VTU record).
       ParticlePatches(const MaterialPoints<dim> &points,
-                      const unsigned int         rank,
-                      const bool                 with_patches = true)
+                      const unsigned int         rank)
       {
         using Props = ParticleProperties<dim>;
         names.assign(dim, "velocity");
         const auto scalars = VTU::point_scalar_names<dim>();
         names.insert(names.end(), scalars.begin(), scalars.end());
 
-        if (!with_patches)
-          return;
         patches.reserve(points.handler.n_locally_owned_particles());
         for (const auto &particle : points.handler)
           {
@@ -176,23 +173,23 @@ namespace impm
                                      const std::string         &base,
                                      const MaterialPoints<dim> &points)
   {
-    ParticlePatches<dim> patches(points,
-                                 Utilities::MPI::this_mpi_process(
-                                   communicator),
-                                 format == OutputFormat::hdf5);
+    const unsigned int rank = Utilities::MPI::this_mpi_process(communicator);
     if (format == OutputFormat::hdf5)
       {
         particle_entries.emplace_back(
           time,
-          HDF5::write_frame(patches, directory, base, time, communicator));
+          HDF5::write_frame(ParticlePatches<dim>(points, rank),
+                            directory,
+                            base,
+                            time,
+                            communicator));
         return;
       }
-    // The piece array by array; the record from the patches' names.
+    // The piece array by array.
     struct Writer
     {
-      const ParticlePatches<dim> &patches;
-      const MaterialPoints<dim>  &points;
-      const unsigned int          rank;
+      const MaterialPoints<dim> &points;
+      const unsigned int         rank;
       void
       write_vtu(std::ostream &out) const
       {
@@ -202,14 +199,10 @@ namespace impm
       write_pvtu_record(std::ostream                   &out,
                         const std::vector<std::string> &pieces) const
       {
-        patches.write_pvtu_record(out, pieces);
+        VTU::write_record(out, pieces, VTU::point_declarations<dim>(), {});
       }
     };
-    write_pieces_and_record(
-      directory,
-      base,
-      communicator,
-      Writer{patches, points, Utilities::MPI::this_mpi_process(communicator)});
+    write_pieces_and_record(directory, base, communicator, Writer{points, rank});
     particle_records.emplace_back(time, base + ".pvtu");
   }
 
@@ -291,10 +284,23 @@ namespace impm
                              std::vector<std::string>(dim, "velocity"),
                              DataOut<dim>::type_dof_data,
                              interpretation);
-    data_out.add_data_vector(mpm.mass,
-                             std::vector<std::string>(dim, "nodal_mass"),
-                             DataOut<dim>::type_dof_data,
-                             interpretation);
+    // The lumped mass is the same in each component's dof: a scalar.
+    class FirstComponent : public DataPostprocessorScalar<dim>
+    {
+    public:
+      FirstComponent()
+          : DataPostprocessorScalar<dim>("nodal_mass", update_values)
+      {}
+      void
+      evaluate_vector_field(
+        const DataPostprocessorInputs::Vector<dim> &inputs,
+        std::vector<Vector<double>> &computed_quantities) const override
+      {
+        for (unsigned int q = 0; q < computed_quantities.size(); ++q)
+          computed_quantities[q](0) = inputs.solution_values[q](0);
+      }
+    } nodal_mass;
+    data_out.add_data_vector(mpm.mass, nodal_mass);
     Vector<float> level(tria.n_active_cells()), rank(tria.n_active_cells());
     for (const unsigned int c : shown)
       {
@@ -368,7 +374,7 @@ namespace impm
     std::vector<unsigned int> cell_vertices;
     cell_vertices.reserve(per_cell * shown.size());
     std::vector<VTU::Field> point_fields = {{"velocity", width, {}},
-                                            {"nodal_mass", width, {}}};
+                                            {"nodal_mass", 1, {}}};
     std::vector<VTU::Field> cell_fields  = {{"refinement_level", 1, {}},
                                            {"rank", 1, {}}};
     if (level_set != nullptr && pressure != nullptr)
@@ -389,11 +395,13 @@ namespace impm
             vertices.push_back(cell->vertex(v));
             for (unsigned int d = 0; d < width; ++d)
               {
-                const bool   in  = d < dim;
-                const auto   i   = in ? dof_cell->vertex_dof_index(v, d) : 0;
+                const bool in = d < dim;
+                const auto i  = in ? dof_cell->vertex_dof_index(v, d) : 0;
                 point_fields[0].values.push_back(in ? velocity(i) : 0.);
-                point_fields[1].values.push_back(in ? mass(i) : 0.);
               }
+            // The lumped mass is the same in each component's dof: a scalar.
+            point_fields[1].values.push_back(
+              mass(dof_cell->vertex_dof_index(v, 0)));
           }
         cell_fields[0].values.push_back(grid.refinement_level(cell));
         cell_fields[1].values.push_back(cell->subdomain_id());

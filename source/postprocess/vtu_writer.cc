@@ -160,7 +160,10 @@ namespace impm
       const auto         n  = points.handler.n_locally_owned_particles();
       constexpr int      nt = Props::n_tensor_components;
       std::vector<float> location(3 * n, 0.f), velocity;
-      std::vector<std::vector<float>> scalars(4 + nt, std::vector<float>(n));
+      // The id is written as an integer: a Float32 holds integers exactly
+      // only to 2^24 = 16.7 million.
+      std::vector<std::vector<float>> scalars(3 + nt, std::vector<float>(n));
+      std::vector<std::int64_t>       ids(n);
       velocity.assign((dim == 1 ? 1 : 3) * n, 0.f);
       std::size_t i = 0;
       for (const auto &particle : points.handler)
@@ -177,7 +180,7 @@ namespace impm
             scalars[1 + c][i] = props[Props::stress + c];
           scalars[1 + nt][i] = props[Props::material_id];
           scalars[2 + nt][i] = rank;
-          scalars[3 + nt][i] = particle.get_id();
+          ids[i]             = particle.get_id();
           ++i;
         }
       const std::vector<std::string> names = point_scalar_names<dim>();
@@ -213,13 +216,16 @@ namespace impm
           << " format=\"binary\">\n";
       write_compressed_array(out, velocity);
       out << "    </DataArray>\n";
-      for (unsigned int k = 0; k < names.size(); ++k)
+      for (unsigned int k = 0; k < scalars.size(); ++k)
         {
           out << "    <DataArray type=\"Float32\" Name=\"" << names[k]
               << "\" format=\"binary\">\n";
           write_compressed_array(out, scalars[k]);
           out << "    </DataArray>\n";
         }
+      out << "    <DataArray type=\"Int64\" Name=\"id\" format=\"binary\">\n";
+      write_compressed_array(out, ids);
+      out << "    </DataArray>\n";
       out << "  </PointData>\n </Piece>\n </UnstructuredGrid>\n</VTKFile>\n";
     }
 
@@ -275,15 +281,42 @@ namespace impm
       out << "  </CellData>\n </Piece>\n </UnstructuredGrid>\n</VTKFile>\n";
     }
 
+    template <int dim>
+    std::vector<Declaration>
+    point_declarations()
+    {
+      std::vector<Declaration> arrays = {
+        {"velocity", dim == 1 ? 1u : 3u, "Float32"}};
+      for (const std::string &name : point_scalar_names<dim>())
+        arrays.push_back({name, 1, name == "id" ? "Int64" : "Float32"});
+      return arrays;
+    }
+
     void
     write_cells_record(std::ostream                   &out,
                        const std::vector<std::string> &pieces,
                        const std::vector<Field>       &point_fields,
                        const std::vector<Field>       &cell_fields)
     {
-      const auto declare = [&out](const Field &field) {
-        out << "      <PDataArray type=\"Float32\" Name=\"" << field.name
-            << "\"";
+      const auto declarations = [](const std::vector<Field> &fields) {
+        std::vector<Declaration> arrays;
+        for (const Field &field : fields)
+          arrays.push_back({field.name, field.n_components, "Float32"});
+        return arrays;
+      };
+      write_record(
+        out, pieces, declarations(point_fields), declarations(cell_fields));
+    }
+
+    void
+    write_record(std::ostream                   &out,
+                 const std::vector<std::string> &pieces,
+                 const std::vector<Declaration> &point_fields,
+                 const std::vector<Declaration> &cell_fields)
+    {
+      const auto declare = [&out](const Declaration &field) {
+        out << "      <PDataArray type=\"" << field.type << "\" Name=\""
+            << field.name << "\"";
         if (field.n_components > 1)
           out << " NumberOfComponents=\"" << field.n_components << "\"";
         out << " format=\"ascii\"/>\n";
@@ -293,10 +326,10 @@ namespace impm
              "byte_order=\"LittleEndian\">\n"
           << "  <PUnstructuredGrid GhostLevel=\"0\">\n"
           << "    <PPointData>\n";
-      for (const Field &field : point_fields)
+      for (const Declaration &field : point_fields)
         declare(field);
       out << "    </PPointData>\n    <PCellData>\n";
-      for (const Field &field : cell_fields)
+      for (const Declaration &field : cell_fields)
         declare(field);
       out << "    </PCellData>\n"
           << "    <PPoints>\n"
@@ -309,6 +342,7 @@ namespace impm
 
 #define IMPM_INSTANTIATE(dim)                                                           \
   template std::vector<std::string> point_scalar_names<dim>();                          \
+  template std::vector<Declaration> point_declarations<dim>();                          \
   template void                     write_points<dim>(std::ostream &,                   \
                                   const MaterialPoints<dim> &,      \
                                   const unsigned int);              \

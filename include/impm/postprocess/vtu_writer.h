@@ -29,7 +29,8 @@ namespace impm
     };
 
     /// The points' scalar fields after the velocity, as doc/output.md names
-    /// them: pressure, the stress components, material_id, rank, id.
+    /// them: pressure, the stress components, material_id, rank, id (the
+    /// last an Int64 array in the VTU files).
     template <int dim>
     std::vector<std::string>
     point_scalar_names();
@@ -56,6 +57,26 @@ namespace impm
                 const std::vector<unsigned int> &cell_vertices,
                 const std::vector<Field>        &point_fields,
                 const std::vector<Field>        &cell_fields);
+
+    /// An array as a .pvtu record declares it: name, components, VTK type.
+    struct Declaration
+    {
+      std::string  name;
+      unsigned int n_components;
+      std::string  type;
+    };
+
+    /// The arrays write_points() writes, in its order.
+    template <int dim>
+    std::vector<Declaration>
+    point_declarations();
+
+    /// The .pvtu record of pieces with these point and cell arrays.
+    void
+    write_record(std::ostream                   &out,
+                 const std::vector<std::string> &pieces,
+                 const std::vector<Declaration> &point_arrays,
+                 const std::vector<Declaration> &cell_arrays);
 
     /// The .pvtu record of the pieces write_cells() wrote with these
     /// fields.
