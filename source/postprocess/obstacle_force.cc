@@ -1,18 +1,25 @@
+#include <deal.II/base/geometry_info.h>
 #include <deal.II/base/mpi.h>
 
 #include <impm/core/exceptions.h>
+#include <impm/materials/newtonian_fluid.h>
 #include <impm/postprocess/interface.h>
 #include <impm/postprocess/postprocess_tools.h>
 
 namespace impm
 {
-  /// `force on obstacle`: the fluid's pressure force on the obstacle's
-  /// faces, obstacle_force_x/y/z = sum over the faces between fluid cells
-  /// and obstacle cells of p_face A n (n from the fluid into the obstacle;
-  /// doc/geometry.md). p_face is the fluid cell's pressure extrapolated
-  /// linearly to the face from the cell beyond it in the face's direction
-  /// (exact for the hydrostatic pressure), or the cell's own without one.
-  /// The viscous stress is not included.
+  /// `force on obstacle`: the fluid's force on the obstacle's faces,
+  /// obstacle_force_x/y/z = sum over the faces between fluid cells and
+  /// obstacle cells of (p_face n - s_face n) A, n from the fluid into the
+  /// obstacle (doc/geometry.md). p_face is the fluid cell's pressure
+  /// extrapolated linearly to the face from the cell beyond it in the
+  /// face's direction (exact for the hydrostatic pressure), or the cell's
+  /// own without one. s_face = 2 mu dev(sym grad v) is the viscous stress of
+  /// the nodal velocity at the face's centre: the tangential derivatives
+  /// are the fluid cell's Q1 ones on the face; the normal derivative, which
+  /// Q1 holds constant across a cell, is extrapolated to the face from the
+  /// cell and the one beyond it as the pressure is (exact for a parabolic
+  /// profile, the one-sided second-order difference on a uniform grid).
   template <int dim>
   class ObstacleForcePostprocessor : public Postprocessor<dim>
   {
@@ -46,9 +53,42 @@ namespace impm
   ObstacleForcePostprocessor<dim>::values(
     const SimulationState<dim> &state) const
   {
-    const auto         &table = *state.cells;
-    const auto         &type  = state.level_set->type;
-    const auto         &p     = *state.pressure;
+    const auto &table = *state.cells;
+    const auto &type  = state.level_set->type;
+    const auto &p     = *state.pressure;
+    const auto *fluid =
+      dynamic_cast<const NewtonianFluid<dim> *>(state.material);
+    // Before the first step (dt = 0) no grid update has made the nodal
+    // velocity: the row of t = 0 has the pressure force alone.
+    const double mu = fluid != nullptr && state.nodal_velocity != nullptr &&
+                          state.dt > 0 ?
+                        fluid->viscosity :
+                        0.;
+    LinearAlgebra::distributed::Vector<double> velocity;
+    if (mu > 0)
+      {
+        velocity = *state.nodal_velocity;
+        velocity.update_ghost_values();
+      }
+    // The Q1 gradient grad v of cell k at the reference point xi.
+    const auto gradient = [&](const unsigned int k, const Point<dim> &xi) {
+      Tensor<2, dim> G;
+      const auto     dof_cell = state.grid.dof_cell(table.cells[k]);
+      for (unsigned int v = 0; v < GeometryInfo<dim>::vertices_per_cell; ++v)
+        for (unsigned int j = 0; j < dim; ++j)
+          {
+            double dN = 1. / table.extents[k][j];
+            for (unsigned int m = 0; m < dim; ++m)
+              {
+                const bool upper = (v >> m) & 1;
+                dN *= m == j ? (upper ? 1. : -1.) : (upper ? xi[m] : 1 - xi[m]);
+              }
+            for (unsigned int i = 0; i < dim; ++i)
+              G[i][j] += velocity(dof_cell->vertex_dof_index(v, i)) * dN;
+          }
+      return G;
+    };
+
     std::vector<double> force(dim, 0.);
     for (const unsigned int c : table.owned_cells)
       {
@@ -58,15 +98,41 @@ namespace impm
           {
             if (f->neighbor >= 0 || f->boundary_id != 2 * dim)
               continue;
-            // The cell beyond c, away from the face, on c's level.
-            double p_face = p[c];
+            const unsigned int n    = f->direction;
+            const double       sign = f->upper ? 1. : -1.; // into the solid
+            // The cell beyond c, away from the face, on c's level, and the
+            // factor that extrapolates from the two centres to the face.
+            int    beyond = -1;
+            double factor = 0;
             for (auto g = table.faces_begin(c); g != table.faces_end(c); ++g)
               if (g->direction == f->direction && g->upper != f->upper &&
                   g->neighbor >= 0 && g->relation == 0 &&
                   type[g->neighbor] == CellType::fluid)
-                p_face = p[c] + 0.5 * table.extents[c][f->direction] /
-                                  g->distance * (p[c] - p[g->neighbor]);
-            force[f->direction] += (f->upper ? 1. : -1.) * p_face * f->area;
+                {
+                  beyond = g->neighbor;
+                  factor = 0.5 * table.extents[c][n] / g->distance;
+                }
+            const double p_face =
+              beyond < 0 ? p[c] : p[c] + factor * (p[c] - p[beyond]);
+            force[n] += sign * p_face * f->area;
+            if (mu == 0)
+              continue;
+
+            Point<dim> xi;
+            for (unsigned int d = 0; d < dim; ++d)
+              xi[d] = d == n ? (f->upper ? 1. : 0.) : 0.5;
+            Tensor<2, dim> G = gradient(c, xi);
+            if (beyond >= 0)
+              {
+                // In the cell beyond, at the centre of its face to c.
+                const Tensor<2, dim> G_beyond = gradient(beyond, xi);
+                for (unsigned int i = 0; i < dim; ++i)
+                  G[i][n] += factor * (G[i][n] - G_beyond[i][n]);
+              }
+            const SymmetricTensor<2, dim> s =
+              fluid->deviatoric_stress(symmetrize(G));
+            for (unsigned int i = 0; i < dim; ++i)
+              force[i] -= sign * s[i][n] * f->area;
           }
       }
     Utilities::MPI::sum(force, state.grid.communicator, force);
@@ -77,6 +143,6 @@ namespace impm
     ObstacleForcePostprocessor,
     "force on obstacle",
     "obstacle_force_x, obstacle_force_y[, obstacle_force_z]: the fluid's "
-    "pressure force on the faces of Grid/Obstacle (N, per metre of depth in "
-    "2D; the viscous stress not included); iMPM or WCMPM.")
+    "force on the faces of Grid/Obstacle, pressure and viscous stress (N, "
+    "per metre of depth in 2D); iMPM or WCMPM.")
 } // namespace impm

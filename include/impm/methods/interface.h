@@ -165,8 +165,9 @@ namespace impm
       virtual void
       fill_state(SimulationState<dim> &state) const
       {
-        state.material   = &scene.material;
-        state.nodal_mass = &mpm.mass;
+        state.material       = &scene.material;
+        state.nodal_mass     = &mpm.mass;
+        state.nodal_velocity = &mpm.velocity_new;
       }
 
       /// The progress line's `solver it.` field.

@@ -41,6 +41,9 @@ namespace impm
     double divergence_ratio = 0;
     /// The nodal masses of the last P2G (ghosted), or nullptr.
     const LinearAlgebra::distributed::Vector<double> *nodal_mass = nullptr;
+    /// The nodal velocity of the last grid update, the boundary conditions
+    /// applied (its ghost values not necessarily up to date), or nullptr.
+    const LinearAlgebra::distributed::Vector<double> *nodal_velocity = nullptr;
   };
 
   /**
