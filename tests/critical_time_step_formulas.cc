@@ -15,13 +15,18 @@
 //   fixed-free spring chain's highest mode), for N = 5 and 20, to 1e-10;
 // - seed 2 section 5.1.1 Test 1 (free boundary, xi_b = 0, xi_r = -0.99):
 //   R_exact = 0.88, R_one_cell = 0.14, R_two_cell = 0.91 as printed in the
-//   paper (two digits, so to 0.01).
+//   paper (two digits, so to 0.01);
+// - the same test with the first point at xi_r = -0.11 (issue 20 item 9):
+//   the two-cell column is eq. 46's minimum over the pairs, here the pair at
+//   the fixed end, evaluated by hand (the free-end pair's 1.05546 does not
+//   bind); R_exact (the whole chain's) is printed beside it.
 #include <deal.II/lac/lapack_full_matrix.h>
 
 #include <impm/critical_time_step/critical_time_step_formulas.h>
 
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <random>
 
 #include "tests.h"
@@ -215,4 +220,42 @@ main(int argc, char **argv)
           << ", R_one_cell = 0.14: " << yes_no(std::abs(row[3] - 0.14) < 0.01)
           << ", R_two_cell = 0.91: " << yes_no(std::abs(row[4] - 0.91) < 0.01)
           << std::endl;
+
+  // Issue 20 item 9: the first point swept to xi_r = -0.11 (fully
+  // reconstructed masses). The two-cell column is the smallest eq. 46 over
+  // all pairs of neighbouring cells, evaluated here by hand (m = 1 per
+  // cell): the free-end pair (cells 0, 1; M = 0.555, 0.945, 1) gives
+  // 1.05546, the interior pairs (M = 1, 1, 1) sqrt(4/3), and the pair at
+  // the fixed end (cells 18, 19; M = 1, 1, 0.5, the fixed node's mass from
+  // cell 19 alone) 1.05146, which binds. Eq. 41-46 treat the pair's three
+  // nodes as free; with the fixed node's row and column removed the pair's
+  // exact coefficient is 2 / sqrt(lambda_max) of the 2 x 2 problem, 1.2361:
+  // by eigenvalue interlacing a fixed node only lowers lambda_max, so eq. 46
+  // there is conservative (by 18 %). Pairs do not bound the chain: R_exact
+  // (1.0002, printed) is below every pair's coefficient, as a uniform
+  // chain's 1 is below an interior pair's sqrt(4/3); hence the CFL number
+  // below 1 that the two-cell formula needs (doc/critical_time_step.md).
+  {
+    const auto eq46 = [](const double M0, const double M1, const double M2) {
+      const double C1 = 1 / M0 + 1 / M1, C2 = 1 / M1 + 1 / M2;
+      return std::sqrt(
+        8 / (C1 + C2 + std::sqrt((C1 - C2) * (C1 - C2) + 4 / (M1 * M1))));
+    };
+    const double xi       = -0.11;
+    const double free_end = eq46((1 - xi) / 2, (1 + xi) / 2 + 0.5, 1);
+    const double interior = eq46(1, 1, 1);
+    const double fixed    = eq46(1, 1, 0.5);
+    // Nodes 18 and 19 with 20 fixed: K = [1 -1; -1 2], M = diag(1, 1).
+    const double lambda_fixed = 1.5 + std::sqrt(0.25 + 1);
+    const auto   swept        = stability_row(20, centres(20), 0, xi);
+    deallog << "Test 1, first point at xi_r = -0.11: eq. 46 free-end pair "
+            << std::setprecision(6) << free_end << ", interior "
+            << interior << ", fixed-end pair " << fixed
+            << " (with the fixed node removed " << 2 / std::sqrt(lambda_fixed)
+            << "); R_two_cell = the fixed-end pair's to 1e-10: "
+            << yes_no(std::abs(swept[4] - fixed) < 1e-10 &&
+                      fixed < std::min(free_end, interior))
+            << "; R_exact " << swept[1] << ", R_one_cell " << swept[3]
+            << std::endl;
+  }
 }
