@@ -53,8 +53,17 @@ namespace impm
             : (v > 0 ? cfl * h / v : std::numeric_limits<double>::infinity());
         dt_adv = std::min(dt_adv, dt);
       }
-    dt_adv                    = Utilities::MPI::min(dt_adv, grid.communicator);
-    h_min                     = Utilities::MPI::min(h_min, grid.communicator);
+    dt_adv = Utilities::MPI::min(dt_adv, grid.communicator);
+    h_min  = Utilities::MPI::min(h_min, grid.communicator);
+    // The points an inflow face injects move with its velocity at the
+    // step's start (doc/geometry.md, "Inflow"), however slow the fluid in
+    // the box: a jet into a tank at rest.
+    double inflow_speed = 0;
+    for (const auto &node : grid.inflow_dofs)
+      inflow_speed = std::max(inflow_speed, std::abs(node.value));
+    inflow_speed = Utilities::MPI::max(inflow_speed, grid.communicator);
+    if (inflow_speed > 0)
+      dt_adv = std::min(dt_adv, cfl * h_min / inflow_speed);
     const double dt_viscous   = cfl * fluid.viscous_time_step(h_min);
     const double dt_capillary = cfl * fluid.capillary_time_step(h_min);
     double       dt           = dt_adv;
