@@ -262,6 +262,20 @@ namespace impm
                            ", line " + std::to_string(line_number) + ": <" +
                            line + "> is not " + std::to_string(dim) +
                            " comma-separated numbers.");
+        // A point outside the box would find no cell and be dropped
+        // silently.
+        if (!grid.box_contains(p))
+          {
+            std::ostringstream box;
+            box << "(" << grid.lower_corner << ") to (" << grid.upper_corner
+                << ")";
+            throw InputError("Material points/Particle file = " +
+                             particle_file + ", line " +
+                             std::to_string(line_number) + ": <" + line +
+                             "> lies outside the box " + box.str() +
+                             " (Grid/Lower corner, Upper corner); every point "
+                             "must lie inside it.");
+          }
         points.push_back(p);
       }
 
