@@ -68,9 +68,11 @@ namespace impm
                                                   columns,
                                                   communicator);
     if (postprocessors.output_format != OutputFormat::none)
-      writer = std::make_unique<OutputWriter<dim>>(directory,
-                                                   communicator,
-                                                   postprocessors.output_format);
+      writer = std::make_unique<OutputWriter<dim>>(
+        directory,
+        communicator,
+        postprocessors.output_format,
+        postprocessors.outputs_per_grid_frame);
     if (checkpoint.resume) // postprocessors, statistics rows, output records
       finish_resume();
     is_set_up = true;
@@ -183,7 +185,8 @@ namespace impm
                         << std::endl;
     if (writer)
       {
-        mpm.update_grid(0., time.time);
+        if (writer->next_writes_grid()) // the grid frame's nodal velocity
+          mpm.update_grid(0., time.time);
         const auto s = state();
         writer->write(time.time, grid, points, mpm, s.level_set, s.pressure);
       }

@@ -159,10 +159,12 @@ namespace impm
   template <int dim>
   OutputWriter<dim>::OutputWriter(const std::string &directory,
                                   MPI_Comm           comm,
-                                  const OutputFormat format)
+                                  const OutputFormat format,
+                                  const unsigned int outputs_per_grid_frame)
       : directory(directory)
       , communicator(comm)
       , format(format)
+      , outputs_per_grid_frame(outputs_per_grid_frame)
   {
     Assert(format != OutputFormat::none, ExcInternalError());
   }
@@ -452,9 +454,12 @@ namespace impm
                            const LevelSet<dim>       *level_set,
                            const std::vector<double> *pressure)
   {
-    const std::string number = Utilities::int_to_string(counter++, 5);
+    // A grid frame has the number of the output it belongs to.
+    const bool        with_grid = next_writes_grid();
+    const std::string number    = Utilities::int_to_string(counter++, 5);
     write_particles(time, "particles_" + number, points);
-    write_grid(time, "grid_" + number, grid, mpm, level_set, pressure);
+    if (with_grid)
+      write_grid(time, "grid_" + number, grid, mpm, level_set, pressure);
     if (format == OutputFormat::hdf5)
       {
         // Rewritten at every output, so the record lists all frames so far.

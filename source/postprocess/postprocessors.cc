@@ -50,6 +50,15 @@ namespace impm
     for (const auto &info : registered_postprocessors<dim>())
       names += (names.empty() ? "" : "|") + info.name;
     prm.declare_entry(
+      "Outputs per grid frame",
+      "1",
+      Patterns::Integer(0, 1000000000),
+      "A grid frame (grid_NNNNN) is written with every this many-th output, "
+      "the first included: 1 with every output, 0 never. The particle "
+      "frames and the statistics rows are written at every output. A grid "
+      "frame has the number of its output, so grid_00000, grid_00005, ... "
+      "with 5; grid.pvd and grid.xdmf list the grid frames written.");
+    prm.declare_entry(
       "List of postprocessors",
       "",
       Patterns::MultipleSelection(names),
@@ -71,6 +80,7 @@ namespace impm
       throw InputError(
         "Postprocess/Output interval = " + prm.get("Output interval") +
         " is not allowed: it must be > 0.");
+    outputs_per_grid_frame = prm.get_integer("Outputs per grid frame");
     for (const OutputFormat format :
          {OutputFormat::vtu, OutputFormat::hdf5, OutputFormat::none})
       if (output_format_name(format) == prm.get("Output format"))

@@ -45,10 +45,20 @@ namespace impm
   class OutputWriter
   {
   public:
-    /// @p format is vtu or hdf5.
+    /// @p format is vtu or hdf5; a grid frame is written with every
+    /// @p outputs_per_grid_frame-th output (the first included; 0: none).
     OutputWriter(const std::string &directory,
                  MPI_Comm           comm,
-                 const OutputFormat format = OutputFormat::vtu);
+                 const OutputFormat format                 = OutputFormat::vtu,
+                 const unsigned int outputs_per_grid_frame = 1);
+
+    /// True when the next write() writes a grid frame.
+    bool
+    next_writes_grid() const
+    {
+      return outputs_per_grid_frame > 0 &&
+             counter % outputs_per_grid_frame == 0;
+    }
 
     /// Fluids also pass the level set and the cell pressure, written as
     /// the grid's cell fields pressure, level_set and cell_type.
@@ -99,6 +109,7 @@ namespace impm
     std::string                                 directory;
     MPI_Comm                                    communicator;
     OutputFormat                                format;
+    unsigned int                                outputs_per_grid_frame;
     unsigned int                                counter = 0;
     std::vector<std::pair<double, std::string>> particle_records, grid_records;
     /// The frames so far (time, entry) of particles.xdmf and grid.xdmf

@@ -49,6 +49,8 @@ namespace impm
 
     double      output_interval = 0;
     OutputFormat output_format  = OutputFormat::vtu;
+    /// A grid frame with every this many-th output (0: none).
+    unsigned int outputs_per_grid_frame = 1;
 
   private:
     /// The selected postprocessors with their names, in the order of List
