@@ -152,7 +152,7 @@ namespace impm
 
   template <int dim>
   void
-  Simulator<dim>::write_output()
+  Simulator<dim>::write_output(const bool whole)
   {
     TimerOutput::Scope phase(timer, "output");
     // The module phases of the output are the output's.
@@ -185,10 +185,13 @@ namespace impm
                         << std::endl;
     if (writer)
       {
-        if (writer->next_writes_grid()) // the grid frame's nodal velocity
+        const bool with_grid =
+          writer->writes_grid_frame(whole || time.finished());
+        if (with_grid) // the grid frame's nodal velocity
           mpm.update_grid(0., time.time);
         const auto s = state();
-        writer->write(time.time, grid, points, mpm, s.level_set, s.pressure);
+        writer->write(
+          time.time, grid, points, mpm, s.level_set, s.pressure, with_grid);
       }
     mpm.timer = module_timer;
   }
@@ -200,7 +203,7 @@ namespace impm
   {
     stepping_wall_time = wall_clock() - loop_start;
     if (!output_written)
-      write_output();
+      write_output(/*whole=*/true);
     if (checkpoint.interval > 0 && !checkpoint_written)
       write_checkpoint();
     std::ostringstream message;
@@ -225,7 +228,7 @@ namespace impm
     stepping_wall_time = wall_clock() - loop_start;
     try
       {
-        write_output();
+        write_output(/*whole=*/true);
       }
     catch (const RunFailure &)
       {
@@ -360,7 +363,7 @@ namespace impm
   template void                 Simulator<dim>::update_cell_fields();   \
   template SimulationState<dim> Simulator<dim>::state() const;          \
   template void                 Simulator<dim>::adapt_grid(const bool); \
-  template void                 Simulator<dim>::write_output();         \
+  template void                 Simulator<dim>::write_output(const bool);         \
   template void                 Simulator<dim>::keep_failed_state();    \
   template void Simulator<dim>::stop_on_signal(const bool, const bool);  \
   template void                 Simulator<dim>::write_checkpoint();     \

@@ -452,11 +452,11 @@ namespace impm
                            const MaterialPoints<dim> &points,
                            const ExplicitMPM<dim>    &mpm,
                            const LevelSet<dim>       *level_set,
-                           const std::vector<double> *pressure)
+                           const std::vector<double> *pressure,
+                           const bool                 with_grid)
   {
     // A grid frame has the number of the output it belongs to.
-    const bool        with_grid = next_writes_grid();
-    const std::string number    = Utilities::int_to_string(counter++, 5);
+    const std::string number = Utilities::int_to_string(counter++, 5);
     write_particles(time, "particles_" + number, points);
     if (with_grid)
       write_grid(time, "grid_" + number, grid, mpm, level_set, pressure);

@@ -54,7 +54,8 @@ namespace impm
       "1",
       Patterns::Integer(0, 1000000000),
       "A grid frame (grid_NNNNN) is written with every this many-th output, "
-      "the first included: 1 with every output, 0 never. The particle "
+      "the first included, and with the end time's (or a failed or stopped "
+      "run's last state): 1 with every output, 0 never. The particle "
       "frames and the statistics rows are written at every output. A grid "
       "frame has the number of its output, so grid_00000, grid_00005, ... "
       "with 5; grid.pvd and grid.xdmf list the grid frames written.");

@@ -115,8 +115,10 @@ namespace impm
     /// The verbs of the time loop.
     void
     take_step();
+    /// @p whole: a last state's output (a failed or stopped run), with a
+    /// grid frame as the end time's (OutputWriter::writes_grid_frame).
     void
-    write_output();
+    write_output(const bool whole = false);
     /// After a RunFailure: the present state as the last output, the state
     /// at the start of the failed step as a checkpoint.
     void

@@ -52,23 +52,27 @@ namespace impm
                  const OutputFormat format                 = OutputFormat::vtu,
                  const unsigned int outputs_per_grid_frame = 1);
 
-    /// True when the next write() writes a grid frame.
+    /// True when the next write() is to write a grid frame: with every
+    /// outputs_per_grid_frame-th output, and with a @p last state's (the
+    /// end time, a failed or stopped run), unless there are none.
     bool
-    next_writes_grid() const
+    writes_grid_frame(const bool last) const
     {
       return outputs_per_grid_frame > 0 &&
-             counter % outputs_per_grid_frame == 0;
+             (last || counter % outputs_per_grid_frame == 0);
     }
 
     /// Fluids also pass the level set and the cell pressure, written as
-    /// the grid's cell fields pressure, level_set and cell_type.
+    /// the grid's cell fields pressure, level_set and cell_type. The grid
+    /// frame is written when @p with_grid (writes_grid_frame()).
     void
     write(const double               time,
           const BackgroundGrid<dim> &grid,
           const MaterialPoints<dim> &points,
           const ExplicitMPM<dim>    &mpm,
-          const LevelSet<dim>       *level_set = nullptr,
-          const std::vector<double> *pressure  = nullptr);
+          const LevelSet<dim>       *level_set,
+          const std::vector<double> *pressure,
+          const bool                 with_grid);
 
     /// The frame counter, the PVD records (vtu) and the XDMF entries (hdf5)
     /// of the frames so far, as the entries output/... (doc/checkpoint.md),
