@@ -1,8 +1,8 @@
-#include <deal.II/base/geometry_info.h>
 #include <deal.II/base/mpi.h>
 
 #include <impm/core/exceptions.h>
 #include <impm/materials/newtonian_fluid.h>
+#include <impm/particles/shape_functions.h>
 #include <impm/postprocess/interface.h>
 #include <impm/postprocess/postprocess_tools.h>
 
@@ -72,19 +72,19 @@ namespace impm
       }
     // The Q1 gradient grad v of cell k at the reference point xi.
     const auto gradient = [&](const unsigned int k, const Point<dim> &xi) {
+      std::array<double, dim> inverse_h;
+      for (unsigned int d = 0; d < dim; ++d)
+        inverse_h[d] = 1. / table.extents[k][d];
+      Q1Shape<dim> shape;
+      shape.evaluate(xi, inverse_h);
       Tensor<2, dim> G;
       const auto     dof_cell = state.grid.dof_cell(table.cells[k]);
-      for (unsigned int v = 0; v < GeometryInfo<dim>::vertices_per_cell; ++v)
-        for (unsigned int j = 0; j < dim; ++j)
+      for (unsigned int v = 0; v < Q1Shape<dim>::n; ++v)
+        for (unsigned int i = 0; i < dim; ++i)
           {
-            double dN = 1. / table.extents[k][j];
-            for (unsigned int m = 0; m < dim; ++m)
-              {
-                const bool upper = (v >> m) & 1;
-                dN *= m == j ? (upper ? 1. : -1.) : (upper ? xi[m] : 1 - xi[m]);
-              }
-            for (unsigned int i = 0; i < dim; ++i)
-              G[i][j] += velocity(dof_cell->vertex_dof_index(v, i)) * dN;
+            const double v_i = velocity(dof_cell->vertex_dof_index(v, i));
+            for (unsigned int j = 0; j < dim; ++j)
+              G[i][j] += v_i * shape.gradient[j][v];
           }
       return G;
     };
