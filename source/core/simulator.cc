@@ -56,6 +56,7 @@ namespace impm
     adaptive.parse_parameters(prm);
     material = create_material_model<dim>(prm);
     points.parse_parameters(prm, input_directory);
+    points.with_deformation_gradient = material->needs_deformation_gradient();
     // The inflow's sites at the regular seeding's spacing of Cell size.
     grid.inflow.build_sites(grid.boundary_types,
                             grid.lower_corner,
@@ -227,14 +228,20 @@ namespace impm
       throw InputError("Material/Model = " + model +
                        " does not go with Method = " + name +
                        ": Method = explicit takes Model = linear elastic, "
-                       "Method = iMPM and WCMPM take Model = Newtonian "
-                       "fluid.");
+                       "neo-Hookean or St. Venant-Kirchhoff, Method = iMPM "
+                       "and WCMPM take Model = Newtonian fluid.");
     if (parameters.fluid() && dim == 1)
       throw InputError("Method = " + name + " needs Dimension = 2 or 3, not 1.");
     if (parameters.fluid() && parameters.mode == Mode::stability_analysis)
       throw InputError("Mode = stability analysis needs Method = explicit, "
                        "not " +
                        name + ".");
+    if (parameters.mode == Mode::stability_analysis &&
+        !parameters.fluid() && model != "linear elastic")
+      throw InputError("Mode = stability analysis needs Material/Model = "
+                       "linear elastic (seed 2's eigenvalue problem is "
+                       "linear), not " +
+                       model + ".");
   }
 
   template <int dim>

@@ -238,10 +238,8 @@ namespace impm
               {
                 const auto props = particle.get_properties();
                 add_point(cell->active_cell_index(),
-                          props[Props::mass],
-                          props[Props::volume],
                           particle.get_reference_location(),
-                          &props[Props::stress]);
+                          props.data());
               }
           }
       }
@@ -351,6 +349,7 @@ namespace impm
       }
     touched.clear();
     sums_wave_modulus = material.wave_modulus();
+    sums_hyperelastic = dynamic_cast<const Hyperelastic<dim> *>(&material);
     sums_full_moments = formula != CriticalTimeStepFormula::original;
   }
 

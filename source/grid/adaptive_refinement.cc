@@ -317,11 +317,12 @@ namespace impm
     const unsigned int     n_slots     = Utilities::pow(n, dim);
     const double           split_ratio = 0.6 * n_family;
     const double           merge_ratio = 1.5 / n_family;
+    const unsigned int     n_props     = points.n_properties_per_point();
 
     struct NewPoint
     {
       Point<dim>                                        location;
-      std::array<double, Props::n_properties>           properties;
+      std::array<double, Props::max_n_properties>           properties;
       typename Triangulation<dim>::active_cell_iterator cell;
     };
     std::vector<NewPoint> created;
@@ -358,8 +359,9 @@ namespace impm
                 // 2^dim children at +-1/4 of the spacing: the regular
                 // seeding of the finer cell for a regularly seeded point.
                 const double spacing = std::pow(props[Props::volume], 1. / dim);
-                std::array<double, Props::n_properties> child;
+                std::array<double, Props::max_n_properties> child;
                 std::copy(props.begin(), props.end(), child.begin());
+                // F is the parent's: a split does not deform the material.
                 child[Props::mass] /= n_family;
                 child[Props::volume] /= n_family;
                 const Point<dim> x = particle->get_location();
@@ -368,14 +370,14 @@ namespace impm
                     Tensor<1, dim> offset;
                     for (unsigned int d = 0; d < dim; ++d)
                       offset[d] = ((k >> d) & 1 ? 0.25 : -0.25) * spacing;
-                    std::array<double, Props::n_properties> p = child;
+                    std::array<double, Props::max_n_properties> p = child;
                     for (unsigned int d = 0; d < dim; ++d)
                       p[Props::initial_position + d] += offset[d];
                     const Point<dim> y = clamp(x + offset, 1e-3 * spacing);
                     if (k == 0)
                       {
                         particle->set_location(y);
-                        std::copy(p.begin(), p.end(), props.begin());
+                        std::copy(p.begin(), p.begin() + n_props, props.begin());
                       }
                     else
                       created.push_back({y, p, cell});
@@ -411,7 +413,7 @@ namespace impm
                       });
             double                                  mass = 0, volume = 0;
             Tensor<1, dim>                          moment, momentum;
-            std::array<double, Props::n_properties> sum{};
+            std::array<double, Props::max_n_properties> sum{};
             for (const auto &p : group)
               {
                 const ArrayView<const double> q = p->get_properties();
@@ -423,8 +425,9 @@ namespace impm
                     moment[d] += m * p->get_location()[d];
                     momentum[d] += m * q[Props::velocity + d];
                   }
-                for (unsigned int i = Props::stress; i < Props::material_id;
-                     ++i)
+                // The mass-weighted means of the stress, the initial
+                // position and F.
+                for (unsigned int i = Props::stress; i < n_props; ++i)
                   sum[i] += m * q[i];
               }
             ArrayView<double> props = group[0]->get_properties();
@@ -432,8 +435,9 @@ namespace impm
             props[Props::volume]    = volume;
             for (unsigned int d = 0; d < dim; ++d)
               props[Props::velocity + d] = momentum[d] / mass;
-            for (unsigned int i = Props::stress; i < Props::material_id; ++i)
-              props[i] = sum[i] / mass;
+            for (unsigned int i = Props::stress; i < n_props; ++i)
+              if (i != Props::material_id)
+                props[i] = sum[i] / mass;
             Point<dim> centre;
             for (unsigned int d = 0; d < dim; ++d)
               centre[d] = moment[d] / mass;
@@ -456,7 +460,7 @@ namespace impm
         Point<dim>::unit_vector(0) * 0.5,
         id++,
         p.cell,
-        ArrayView<const double>(p.properties.data(), p.properties.size()));
+        ArrayView<const double>(p.properties.data(), n_props));
     // The global count has changed (the sort does not count again).
     points.handler.update_cached_numbers();
     // New and moved points find their cells (the reference locations of

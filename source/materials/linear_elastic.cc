@@ -1,6 +1,7 @@
 #include <impm/core/exceptions.h>
 #include <impm/materials/linear_elastic.h>
 #include <impm/core/parameter_tools.h>
+#include <impm/particles/particle_properties.h>
 
 namespace impm
 {
@@ -46,6 +47,17 @@ namespace impm
                           ((1 + poissons_ratio) * (1 - 2 * poissons_ratio));
     mu     = dim == 1 ? youngs_modulus / 2
                       : youngs_modulus / (2 * (1 + poissons_ratio));
+  }
+
+  template <int dim>
+  double
+  LinearElastic<dim>::strain_energy(
+    const ArrayView<const double> &properties) const
+  {
+    using Props = ParticleProperties<dim>;
+    return properties[Props::volume] *
+           strain_energy_density(
+             read_symmetric_tensor<dim>(&properties[Props::stress]));
   }
 
   template class LinearElastic<1>;

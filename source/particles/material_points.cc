@@ -100,6 +100,9 @@ namespace impm
                              properties[Props::velocity + d]);
         properties[Props::initial_position + d] = position[d];
       }
+    if (with_deformation_gradient)
+      for (unsigned int d = 0; d < dim; ++d)
+        properties[Props::deformation_gradient + d * dim + d] = 1; // F = I
   }
 
   template <int dim>
@@ -111,7 +114,7 @@ namespace impm
     handler_initialized = true;
     handler.initialize(grid.get_triangulation(),
                        grid.mapping,
-                       Props::n_properties);
+                       n_properties_per_point());
   }
 
   template <int dim>
@@ -191,7 +194,7 @@ namespace impm
     unsigned long long offset =
       points_on_lower_ranks(seeds.size(), grid.communicator);
 
-    std::vector<double> properties(Props::n_properties);
+    std::vector<double> properties(n_properties_per_point());
     collective_check<InputError>(grid.communicator, [&]() {
       for (const auto &[cell, reference] : seeds)
         {
@@ -287,7 +290,7 @@ namespace impm
     const auto &qpoints   = std::get<1>(locations);
     const auto &indices   = std::get<2>(locations);
 
-    std::vector<double> properties(Props::n_properties);
+    std::vector<double> properties(n_properties_per_point());
     collective_check<InputError>(grid.communicator, [&]() {
       for (unsigned int c = 0; c < cells.size(); ++c)
         if (cells[c]->is_locally_owned())
@@ -366,7 +369,8 @@ namespace impm
     ids.reserve(n);
     locations.reserve(n);
     references.reserve(n);
-    properties.reserve(n * Props::n_properties);
+    const unsigned int n_props = n_properties_per_point();
+    properties.reserve(n * n_props);
     for (const unsigned int c : cells)
       {
         count.push_back(0);
@@ -390,8 +394,7 @@ namespace impm
           references[i],
           ids[i],
           table.cells[cells[j]],
-          ArrayView<const double>(properties.data() + i * Props::n_properties,
-                                  Props::n_properties));
+          ArrayView<const double>(properties.data() + i * n_props, n_props));
     handler.update_cached_numbers();
   }
 
@@ -437,7 +440,8 @@ namespace impm
     std::vector<Move>   moves;
     std::vector<double> buffer; // id, location, properties per moved point
     std::map<unsigned int, std::vector<double>> to_rank;
-    const unsigned int n_data = 1 + dim + Props::n_properties;
+    const unsigned int n_props = n_properties_per_point();
+    const unsigned int n_data  = 1 + dim + n_props;
     const auto         pack   = [&](std::vector<double>     &out,
                           const particle_iterator &p) {
       out.push_back(static_cast<double>(p->get_id()));
@@ -534,7 +538,7 @@ namespace impm
                               static_cast<types::particle_index>(data[0]),
                               table.cells[c],
                               ArrayView<const double>(data + 1 + dim,
-                                                      Props::n_properties));
+                                                      n_props));
     };
     for (const Move &m : moves)
       insert(m.cell, buffer.data() + m.data);

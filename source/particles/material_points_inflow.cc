@@ -57,7 +57,7 @@ namespace impm
     const double mass = density * Utilities::fixed_power<dim>(inflow.spacing);
     const types::particle_index first_id =
       handler.get_next_free_particle_index();
-    std::vector<double> properties(Props::n_properties);
+    std::vector<double> properties(n_properties_per_point());
     std::ostringstream  failure;
     for (std::size_t n = 0; n < new_points.size(); ++n)
       {

@@ -9,7 +9,7 @@ namespace impm
   void
   MaterialPoints<dim>::save(SavedState &state) const
   {
-    state.set("n_properties", double(Props::n_properties));
+    state.set("n_properties", double(n_properties_per_point()));
     state.set("n_removed", double(n_removed_total));
     state.set("n_injected", double(n_injected_total));
     state.set("moved_since_compaction", double(moved_since_compaction));
@@ -21,10 +21,11 @@ namespace impm
   {
     if (!state.has("n_properties") ||
         state.get_vector("n_properties") !=
-          std::vector<double>{double(Props::n_properties)})
+          std::vector<double>{double(n_properties_per_point())})
       throw InputError("the checkpoint " + state.source() +
                        " stores another set of particle properties (written "
-                       "by another version of impm).");
+                       "by another version of impm, or for another "
+                       "Material/Model).");
     n_removed_total        = state.get_count("n_removed");
     // Checkpoints from before the inflow faces have none.
     n_injected_total =
@@ -40,7 +41,7 @@ namespace impm
     backup_ids.clear();
     backup_data.clear();
     backup_data.reserve(handler.n_locally_owned_particles() *
-                        (2 * dim + Props::n_properties));
+                        (2 * dim + n_properties_per_point()));
     const auto &tria = grid.get_triangulation();
     for (const auto &cell : tria.active_cell_iterators())
       if (cell->is_locally_owned() && handler.n_particles_in_cell(cell) > 0)
@@ -72,7 +73,8 @@ namespace impm
     for (const auto &cell : tria.active_cell_iterators())
       by_index[cell->active_cell_index()] = cell;
     handler.clear_particles();
-    const double *data = backup_data.data();
+    const double      *data    = backup_data.data();
+    const unsigned int n_props = n_properties_per_point();
     for (unsigned int i = 0; i < backup_ids.size(); ++i)
       {
         Point<dim> x, r;
@@ -84,9 +86,8 @@ namespace impm
                                 r,
                                 backup_ids[i],
                                 by_index[backup_cells[i]],
-                                ArrayView<const double>(data,
-                                                        Props::n_properties));
-        data += Props::n_properties;
+                                ArrayView<const double>(data, n_props));
+        data += n_props;
       }
     handler.update_cached_numbers();
     return true;

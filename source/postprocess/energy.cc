@@ -7,9 +7,10 @@
 namespace impm
 {
   /**
-   * `energy`: kinetic energy sum m v^2 / 2, strain energy sum V sigma:eps / 2
-   * (exact for the linear elastic small-strain model, doc/explicit_mpm.md)
-   * and the total momentum.
+   * `energy`: kinetic energy sum m v^2 / 2, strain energy (the material
+   * model's: V sigma:eps / 2 for the linear elastic model, doc/explicit_mpm.md,
+   * V_0 psi(F) for the finite-strain ones, doc/solids_and_fsi.md) and the
+   * total momentum.
    */
   template <int dim>
   class EnergyPostprocessor : public Postprocessor<dim>
@@ -49,9 +50,7 @@ namespace impm
             v[2 + d] += m * props[Props::velocity + d];
           }
         if (state.material != nullptr)
-          v[1] += props[Props::volume] *
-                  state.material->strain_energy_density(
-                    read_symmetric_tensor<dim>(&props[Props::stress]));
+          v[1] += state.material->strain_energy(props);
       }
     Utilities::MPI::sum(v, state.grid.communicator, v);
     return v;

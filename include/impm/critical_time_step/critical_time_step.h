@@ -6,7 +6,7 @@
 
 #include <impm/grid/background_grid.h>
 #include <impm/critical_time_step/critical_time_step_formulas.h>
-#include <impm/materials/material_model.h>
+#include <impm/materials/hyperelastic.h>
 #include <impm/particles/material_points.h>
 
 #include <boost/signals2/connection.hpp>
@@ -133,30 +133,40 @@ namespace impm
                const MaterialModel<dim>     &material,
                const CriticalTimeStepFormula formula) const;
 
-    /// One point of the cell with active index @p cell_index: mass, volume,
-    /// reference location and the first of its stress components.
+    /// One point of the cell with active index @p cell_index: its reference
+    /// location and properties (ParticleProperties).
     void
     add_point(const unsigned int cell_index,
-              const double       mass,
-              const double       volume,
               const Point<dim>  &reference_location,
-              const double      *stress) const
+              const double      *properties) const
     {
+      using Props = ParticleProperties<dim>;
       if (!is_touched[cell_index])
         {
           is_touched[cell_index] = 1;
           touched.push_back(cell_index);
         }
-      auto        &m   = moments[cell_index];
-      const double rho = mass / volume;
+      auto        &m    = moments[cell_index];
+      const double mass = properties[Props::mass];
+      const double rho  = mass / properties[Props::volume];
+      Tensor<2, dim> F;
+      if (sums_hyperelastic != nullptr)
+        F = read_deformation_gradient<dim>(properties +
+                                           Props::deformation_gradient);
       for (unsigned int d = 0; d < dim; ++d)
         {
           // Eq. 73: M + sigma_dd (the diagonal comes first in the unrolled
           // symmetric tensor); a point compressed beyond its modulus sets
-          // no limit.
+          // no limit. A finite-strain solid's M is the longitudinal
+          // modulus of its present state.
+          const double M =
+            sums_hyperelastic != nullptr ?
+              sums_hyperelastic->longitudinal_modulus(F, d) :
+              sums_wave_modulus;
           const double c2 =
-            std::max(sums_wave_modulus +
-                       (sound_speed_modification ? stress[d] : 0.),
+            std::max(M + (sound_speed_modification ?
+                            properties[Props::stress + d] :
+                            0.),
                      0.) /
             rho;
           if (sums_full_moments)
@@ -198,7 +208,8 @@ namespace impm
     mutable const Triangulation<dim>  *table_triangulation = nullptr;
     mutable bool                       table_changed       = true;
     mutable boost::signals2::connection table_connection;
-    mutable double sums_wave_modulus = 0;
+    mutable double                   sums_wave_modulus = 0;
+    mutable const Hyperelastic<dim> *sums_hyperelastic = nullptr;
     mutable bool   sums_full_moments = true;
   };
 } // namespace impm

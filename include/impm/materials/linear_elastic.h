@@ -56,12 +56,16 @@ namespace impm
      * keeps sigma = C eps exactly.
      */
     double
-    strain_energy_density(const SymmetricTensor<2, dim> &sigma) const override
+    strain_energy_density(const SymmetricTensor<2, dim> &sigma) const
     {
       const double tr = trace(sigma);
       return (sigma * sigma - lambda * tr * tr / (dim * lambda + 2 * mu)) /
              (4 * mu);
     }
+
+    /// V sigma : eps / 2, from the point's stress.
+    double
+    strain_energy(const ArrayView<const double> &properties) const override;
 
     /**
      * The modulus of the fastest (dilatational) wave, which sets the sound

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <deal.II/base/array_view.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/symmetric_tensor.h>
 
@@ -18,7 +19,9 @@ namespace impm
    * the model's own inline function (LinearElastic::stress_increment,
    * NewtonianFluid::pressure and deviatoric_stress), which the particle
    * loops of ExplicitMPM call without a virtual call per point: the engine
-   * picks the model once per pass (doc/architecture.md, "Material models").
+   * picks the model once per pass (doc/architecture.md, "Material models");
+   * the finite-strain models (Hyperelastic) are one virtual call per point,
+   * small beside their stress.
    */
   template <int dim>
   class MaterialModel
@@ -45,10 +48,18 @@ namespace impm
     virtual double
     wave_modulus() const = 0;
 
-    /// The strain energy per volume of a point with stress @p sigma (0 for
-    /// a fluid, which stores none).
+    /// The strain energy (J, per unit thickness in 2D) of a point with
+    /// @p properties (ParticleProperties); 0 for a fluid, which stores none.
     virtual double
-    strain_energy_density(const SymmetricTensor<2, dim> &sigma) const = 0;
+    strain_energy(const ArrayView<const double> &properties) const = 0;
+
+    /// Whether the points carry the deformation gradient
+    /// (ParticleProperties::deformation_gradient): the finite-strain models.
+    virtual bool
+    needs_deformation_gradient() const
+    {
+      return false;
+    }
   };
 
   /// Declares subsection Material: `Model` and the constants of every model.

@@ -59,7 +59,7 @@ namespace impm
 
     /// A fluid stores no strain energy.
     double
-    strain_energy_density(const SymmetricTensor<2, dim> &) const override
+    strain_energy(const ArrayView<const double> &) const override
     {
       return 0;
     }

@@ -180,8 +180,22 @@ namespace impm
     bool
     restore(const BackgroundGrid<dim> &grid);
 
+    /// The properties per point: Props::n_properties, and the deformation
+    /// gradient's components when the points carry it.
+    unsigned int
+    n_properties_per_point() const
+    {
+      return Props::n_properties +
+             (with_deformation_gradient ?
+                Props::n_deformation_gradient_components :
+                0);
+    }
+
     Particles::ParticleHandler<dim> handler;
     unsigned int                    particles_per_cell = 2;
+    /// The points carry F (Props::deformation_gradient), I when seeded or
+    /// injected; set before initialize() from the material model.
+    bool with_deformation_gradient = false;
     /// Moves into the obstacle's cells that relocate() stopped at its wall
     /// (this rank's, since the run or its resumption began).
     unsigned long long n_stopped_at_obstacle = 0;

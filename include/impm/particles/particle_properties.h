@@ -28,8 +28,44 @@ namespace impm
     static constexpr unsigned int initial_position =
       stress + n_tensor_components;
     static constexpr unsigned int material_id  = initial_position + dim;
+    /// The properties every point has.
     static constexpr unsigned int n_properties = material_id + 1;
+    /**
+     * The deformation gradient F (row-major, F[i][j] at i dim + j), which
+     * only the points of a finite-strain model carry
+     * (MaterialModel::needs_deformation_gradient): the handler then holds
+     * n_properties + n_deformation_gradient_components properties per point
+     * (MaterialPoints::n_properties_per_point) and the others pay nothing.
+     */
+    static constexpr unsigned int deformation_gradient = n_properties;
+    static constexpr unsigned int n_deformation_gradient_components =
+      dim * dim;
+    /// The most properties a point can have.
+    static constexpr unsigned int max_n_properties =
+      n_properties + n_deformation_gradient_components;
   };
+
+  /// Read the deformation gradient stored from @p first on.
+  template <int dim>
+  inline dealii::Tensor<2, dim>
+  read_deformation_gradient(const double *first)
+  {
+    dealii::Tensor<2, dim> F;
+    for (unsigned int i = 0; i < dim; ++i)
+      for (unsigned int j = 0; j < dim; ++j)
+        F[i][j] = first[i * dim + j];
+    return F;
+  }
+
+  /// Store a deformation gradient from @p first on.
+  template <int dim>
+  inline void
+  write_deformation_gradient(const dealii::Tensor<2, dim> &F, double *first)
+  {
+    for (unsigned int i = 0; i < dim; ++i)
+      for (unsigned int j = 0; j < dim; ++j)
+        first[i * dim + j] = F[i][j];
+  }
 
   /// Read a symmetric tensor stored from @p first on.
   template <int dim>

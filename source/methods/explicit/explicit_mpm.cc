@@ -73,11 +73,7 @@ namespace impm
             const double m_p = props[Props::mass];
             const double V_p = props[Props::volume];
             if (collect) // the critical time step's sums, in the same pass
-              time_step_sums->add_point(c,
-                                        m_p,
-                                        V_p,
-                                        reference,
-                                        &props[Props::stress]);
+              time_step_sums->add_point(c, reference, props);
             // sigma (its deviator for iMPM) as a plain matrix: the internal
             // force is -V_p sigma grad N (eq. 7 of seed 2, eq. 14 of seed 1).
             double sigma[dim][dim] = {};
@@ -352,27 +348,40 @@ namespace impm
   {
     using Props                         = ParticleProperties<dim>;
     constexpr unsigned int n_components = Props::n_tensor_components;
-    // The strain increment dt sym(L) in the stored (unrolled) order:
-    // diagonal first, then xy, xz, yz.
-    double       de[n_components];
-    double       trace_de = 0;
-    unsigned int k        = 0;
-    for (unsigned int a = 0; a < dim; ++a, ++k)
-      {
-        de[k] = dt * velocity_gradient[a][a];
-        trace_de += de[k];
-      }
+    double                *stress       = props + Props::stress;
+    // dt tr(L), the small-strain volume change.
+    double trace_de = 0;
     for (unsigned int a = 0; a < dim; ++a)
-      for (unsigned int b = a + 1; b < dim; ++b, ++k)
-        de[k] =
-          dt * (0.5 * (velocity_gradient[a][b] + velocity_gradient[b][a]));
-
-    double *stress = props + Props::stress;
-    props[Props::volume] *= 1. + trace_de;
-    if (fluid == nullptr)
+      trace_de += dt * velocity_gradient[a][a];
+    if (hyperelastic != nullptr)
+      {
+        // Finite strain (doc/solids_and_fsi.md): F of the step's end, the
+        // volume J V_0 and the stress sigma(F) of the model.
+        const Tensor<2, dim> F = Hyperelastic<dim>::updated_deformation_gradient(
+          read_deformation_gradient<dim>(props + Props::deformation_gradient),
+          velocity_gradient,
+          dt);
+        write_deformation_gradient(F, props + Props::deformation_gradient);
+        const double J       = determinant(F);
+        props[Props::volume] = J * props[Props::mass] / reference_density;
+        if (J > 0)
+          write_symmetric_tensor(hyperelastic->cauchy_stress(F), stress);
+      }
+    else if (fluid == nullptr)
       {
         // Rate form of the linear elastic stress (seed 2 eq. 27-28):
-        // d sigma = lambda tr(d eps) I + 2 mu d eps.
+        // d sigma = lambda tr(d eps) I + 2 mu d eps, with the strain
+        // increment dt sym(L) in the stored (unrolled) order: diagonal
+        // first, then xy, xz, yz.
+        double       de[n_components];
+        unsigned int k = 0;
+        for (unsigned int a = 0; a < dim; ++a, ++k)
+          de[k] = dt * velocity_gradient[a][a];
+        for (unsigned int a = 0; a < dim; ++a)
+          for (unsigned int b = a + 1; b < dim; ++b, ++k)
+            de[k] =
+              dt * (0.5 * (velocity_gradient[a][b] + velocity_gradient[b][a]));
+        props[Props::volume] *= 1. + trace_de;
         for (unsigned int i = 0; i < n_components; ++i)
           stress[i] += (i < dim ? elastic->lambda * trace_de : 0.) +
                        2 * elastic->mu * de[i];
@@ -382,6 +391,7 @@ namespace impm
         // WCMPM: the pressure of the equation of state at the particle
         // density (seed 1 eq. 19-20), the viscous stress from the strain
         // rate (eq. 24).
+        props[Props::volume] *= 1. + trace_de;
         SymmetricTensor<2, dim> sigma;
         if (fluid->viscosity > 0)
           sigma = fluid->deviatoric_stress(symmetrize(velocity_gradient));

@@ -28,6 +28,7 @@ namespace impm
       , points(points)
       , model(model)
       , elastic(dynamic_cast<const LinearElastic<dim> *>(&model))
+      , hyperelastic(dynamic_cast<const Hyperelastic<dim> *>(&model))
       , fluid(dynamic_cast<const NewtonianFluid<dim> *>(&model))
       , reference_density(model.reference_density())
       , body_force(body_force)

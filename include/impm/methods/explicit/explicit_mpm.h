@@ -8,6 +8,7 @@
 #include <impm/grid/background_grid.h>
 #include <impm/critical_time_step/critical_time_step.h>
 #include <impm/particles/gimp.h>
+#include <impm/materials/hyperelastic.h>
 #include <impm/materials/linear_elastic.h>
 #include <impm/particles/material_points.h>
 #include <impm/materials/newtonian_fluid.h>
@@ -373,10 +374,12 @@ namespace impm
     MaterialPoints<dim>       &points;
     /// The body's material (doc/architecture.md, "Material models"): the
     /// stress pass calls the concrete model's inline update, picked here
-    /// once: the elastic rate form (seed 2 eq. 27-28) or, for a fluid, the
-    /// equation of state of WCMPM (seed 1 eq. 19-20, 24).
+    /// once: the elastic rate form (seed 2 eq. 27-28), the stress of F of
+    /// a finite-strain solid, or, for a fluid, the equation of state of
+    /// WCMPM (seed 1 eq. 19-20, 24).
     const MaterialModel<dim>  &model;
     const LinearElastic<dim>  *elastic;
+    const Hyperelastic<dim>   *hyperelastic;
     const NewtonianFluid<dim> *fluid;
     const double               reference_density;
     /// The body force per unit mass (BodyForce::value(): gravity minus the
