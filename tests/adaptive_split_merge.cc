@@ -96,7 +96,7 @@ struct Scene
     prm.leave_subsection();
     grid.create_triangulation();
     grid.setup_dofs();
-    points.seed(grid, density);
+    points.seed(grid, {density});
     adaptive.initialize(grid, points);
   }
 

@@ -22,6 +22,7 @@ namespace impm
     BackgroundGrid<dim>::declare_parameters(prm);
     AdaptiveRefinement<dim>::declare_parameters(prm);
     declare_material_parameters<dim>(prm);
+    Bodies<dim>::declare_parameters(prm);
     Methods::declare_parameters<dim>(prm);
     MaterialPoints<dim>::declare_parameters(prm);
     CriticalTimeStep<dim>::declare_parameters(prm);
@@ -54,9 +55,9 @@ namespace impm
     check_method_and_model(prm);
     grid.parse_parameters(prm);
     adaptive.parse_parameters(prm);
-    material = create_material_model<dim>(prm);
+    bodies.parse_parameters(prm);
     points.parse_parameters(prm, input_directory);
-    points.with_deformation_gradient = material->needs_deformation_gradient();
+    points.with_deformation_gradient = bodies.needs_deformation_gradient();
     // The inflow's sites at the regular seeding's spacing of Cell size.
     grid.inflow.build_sites(grid.boundary_types,
                             grid.lower_corner,
@@ -76,7 +77,7 @@ namespace impm
                                   prm,
                                   {grid,
                                    points,
-                                   *material,
+                                   bodies,
                                    cells,
                                    level_set,
                                    gimp,
@@ -98,8 +99,7 @@ namespace impm
         grid.create_triangulation();
         grid.setup_dofs();
         stability_analysis.run(grid,
-                               dynamic_cast<const LinearElastic<dim> &>(
-                                 *material),
+                               bodies,
                                parameters.output_directory,
                                progress_stream);
         return;
@@ -205,7 +205,7 @@ namespace impm
                         cells,
                         time.time,
                         time.dt,
-                        material->reference_density());
+                        bodies[0].reference_density());
       }
     catch (const RunFailure &)
       {
@@ -220,28 +220,74 @@ namespace impm
   void
   Simulator<dim>::check_method_and_model(ParameterHandler &prm) const
   {
-    const std::string name = method_name(parameters.method);
-    prm.enter_subsection("Material");
-    const std::string model = prm.get("Model");
-    prm.leave_subsection();
-    if (parameters.fluid() != (model == "Newtonian fluid"))
-      throw InputError("Material/Model = " + model +
-                       " does not go with Method = " + name +
-                       ": Method = explicit takes Model = linear elastic, "
-                       "neo-Hookean or St. Venant-Kirchhoff, Method = iMPM "
-                       "and WCMPM take Model = Newtonian fluid.");
+    const std::string  name  = method_name(parameters.method);
+    const unsigned int n_set = Bodies<dim>::n_bodies_set(prm);
+    if (n_set > 0)
+      {
+        const std::string bodies =
+          "Bodies/Number of bodies = " + std::to_string(n_set);
+        if (parameters.fluid())
+          throw InputError(bodies + " needs Method = explicit, not " + name +
+                           ": the bodies are solids, and a fluid with solid "
+                           "bodies is not built yet (doc/solids_and_fsi.md).");
+        if (parameters.mode == Mode::stability_analysis && n_set > 1)
+          throw InputError(bodies + " is not allowed with Mode = stability "
+                           "analysis, which takes one body.");
+        // The one body's parameters would be silently unused.
+        const std::vector<std::array<std::string, 3>> top_level = {
+          {{"Material", "Model", "linear elastic"}},
+          {{"Material points", "Particle file", ""}},
+          {{"Material points/Region", "Function expression", "1"}}};
+        for (const auto &[section, entry, fallback] : top_level)
+          {
+            for (const std::string &s :
+                 Utilities::split_string_list(section, '/'))
+              prm.enter_subsection(s);
+            const std::string value = prm.get(entry);
+            for (unsigned int i = 0;
+                 i < Utilities::split_string_list(section, '/').size();
+                 ++i)
+              prm.leave_subsection();
+            if (value != fallback)
+              throw InputError(section + "/" + entry + " = " + value +
+                               " is not used with " + bodies +
+                               ": each body's material and region are in "
+                               "Bodies/Body 0 ... Body " +
+                               std::to_string(n_set - 1) +
+                               " (doc/parameters.md); set it there.");
+          }
+      }
+    for (unsigned int k = 0; k < std::max(n_set, 1u); ++k)
+      {
+        const auto path = Bodies<dim>::subsection_path(n_set, k);
+        for (const std::string &s : path)
+          prm.enter_subsection(s);
+        prm.enter_subsection("Material");
+        const std::string model = prm.get("Model");
+        prm.leave_subsection();
+        for (unsigned int i = 0; i < path.size(); ++i)
+          prm.leave_subsection();
+        const std::string entry =
+          Bodies<dim>::parameter_prefix(n_set, k) + "Material/Model";
+        if (parameters.fluid() != (model == "Newtonian fluid"))
+          throw InputError(entry + " = " + model +
+                           " does not go with Method = " + name +
+                           ": Method = explicit takes Model = linear elastic, "
+                           "neo-Hookean or St. Venant-Kirchhoff, Method = "
+                           "iMPM and WCMPM take Model = Newtonian fluid.");
+        if (parameters.mode == Mode::stability_analysis &&
+            !parameters.fluid() && model != "linear elastic")
+          throw InputError("Mode = stability analysis needs " + entry +
+                           " = linear elastic (seed 2's eigenvalue problem "
+                           "is linear), not " +
+                           model + ".");
+      }
     if (parameters.fluid() && dim == 1)
       throw InputError("Method = " + name + " needs Dimension = 2 or 3, not 1.");
     if (parameters.fluid() && parameters.mode == Mode::stability_analysis)
       throw InputError("Mode = stability analysis needs Method = explicit, "
                        "not " +
                        name + ".");
-    if (parameters.mode == Mode::stability_analysis &&
-        !parameters.fluid() && model != "linear elastic")
-      throw InputError("Mode = stability analysis needs Material/Model = "
-                       "linear elastic (seed 2's eigenvalue problem is "
-                       "linear), not " +
-                       model + ".");
   }
 
   template <int dim>
@@ -308,7 +354,7 @@ namespace impm
         const std::string surface_tension =
           prm.get("Surface tension coefficient");
         prm.leave_subsection();
-        if (dynamic_cast<const NewtonianFluid<dim> &>(*material)
+        if (dynamic_cast<const NewtonianFluid<dim> &>(bodies[0])
               .surface_tension > 0)
           throw InputError(
             "Material/Surface tension coefficient = " + surface_tension +

@@ -23,7 +23,7 @@ namespace impm
       {
         grid.create_triangulation();
         grid.setup_dofs();
-        points.seed(grid, material->reference_density());
+        points.seed(grid, bodies.reference_densities());
       }
     adaptive.initialize(grid, points);
     method->reinit_nodal_fields();
@@ -142,7 +142,7 @@ namespace impm
         adaptive.execute(grid, cells, points);
         method->after_grid_change();
         if (initial && flagged)
-          points.seed(grid, material->reference_density());
+          points.seed(grid, bodies.reference_densities());
         else if (flagged)
           adaptive.split_and_merge(grid, cells, points, time_control->time);
         method->reinit_nodal_fields();

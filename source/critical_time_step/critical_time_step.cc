@@ -164,7 +164,7 @@ namespace impm
   CriticalTimeStep<dim>::critical_time_step(
     const BackgroundGrid<dim>                        &grid,
     const MaterialPoints<dim>                        &points,
-    const MaterialModel<dim>                         &material,
+    const Bodies<dim>                                &bodies,
     const LinearAlgebra::distributed::Vector<double> *mesh_displacement,
     const bool                                        use_collected_sums) const
   {
@@ -172,7 +172,7 @@ namespace impm
       scheme == StressUpdateScheme::MUSL || scheme == StressUpdateScheme::USF;
     return critical_time_step(grid,
                               points,
-                              material,
+                              bodies,
                               formula,
                               musl,
                               !musl,
@@ -185,7 +185,7 @@ namespace impm
   CriticalTimeStep<dim>::critical_time_step(
     const BackgroundGrid<dim>                        &grid,
     const MaterialPoints<dim>                        &points,
-    const MaterialModel<dim>                         &material,
+    const Bodies<dim>                                &bodies,
     const CriticalTimeStepFormula                     formula,
     const bool                                        musl,
     const bool                                        fully_reconstructed,
@@ -228,7 +228,7 @@ namespace impm
     // the sums the step's first P2G pass collected, or collected here.
     if (!use_collected_sums)
       {
-        begin_sums(tria, material, formula);
+        begin_sums(tria, bodies, formula);
         for (const auto &cell : tria.active_cell_iterators())
           {
             if (!cell->is_locally_owned() ||
@@ -336,7 +336,7 @@ namespace impm
   template <int dim>
   void
   CriticalTimeStep<dim>::begin_sums(const Triangulation<dim>     &tria,
-                                    const MaterialModel<dim>     &material,
+                                    const Bodies<dim>            &bodies,
                                     const CriticalTimeStepFormula formula) const
   {
     update_cell_table(tria);
@@ -348,8 +348,11 @@ namespace impm
         is_touched[cell] = 0;
       }
     touched.clear();
-    sums_wave_modulus = material.wave_modulus();
-    sums_hyperelastic = dynamic_cast<const Hyperelastic<dim> *>(&material);
+    sums_bodies.clear();
+    for (unsigned int k = 0; k < bodies.size(); ++k)
+      sums_bodies.push_back(
+        {bodies[k].wave_modulus(),
+         dynamic_cast<const Hyperelastic<dim> *>(&bodies[k])});
     sums_full_moments = formula != CriticalTimeStepFormula::original;
   }
 
@@ -402,7 +405,7 @@ namespace impm
   CriticalTimeStep<dim>::time_step(
     const BackgroundGrid<dim>                        &grid,
     const MaterialPoints<dim>                        &points,
-    const MaterialModel<dim>                         &material,
+    const Bodies<dim>                                &bodies,
     const LinearAlgebra::distributed::Vector<double> *mesh_displacement,
     const bool                                        use_collected_sums) const
   {
@@ -411,7 +414,7 @@ namespace impm
     return std::min(maximum_time_step,
                     cfl_number * critical_time_step(grid,
                                                     points,
-                                                    material,
+                                                    bodies,
                                                     mesh_displacement,
                                                     use_collected_sums));
   }

@@ -183,10 +183,12 @@ namespace impm
   template <int dim>
   void
   StabilityAnalysis<dim>::run(const BackgroundGrid<dim> &grid,
-                              const LinearElastic<dim>  &material,
+                              const Bodies<dim>         &bodies,
                               const std::string         &output_directory,
                               std::ostream              &progress_stream) const
   {
+    // The Simulator checked: one linear elastic body.
+    const auto &material = dynamic_cast<const LinearElastic<dim> &>(bodies[0]);
     if (Utilities::MPI::n_mpi_processes(grid.communicator) != 1)
       throw InputError(
         "Mode = stability analysis runs on one MPI rank; it "
@@ -255,7 +257,7 @@ namespace impm
         const double original =
           formulas.critical_time_step(grid,
                                       points,
-                                      material,
+                                      bodies,
                                       CriticalTimeStepFormula::original,
                                       musl,
                                       false);
@@ -264,14 +266,14 @@ namespace impm
         const double one_cell =
           formulas.critical_time_step(grid,
                                       points,
-                                      material,
+                                      bodies,
                                       CriticalTimeStepFormula::one_cell,
                                       musl,
                                       false);
         const double two_cell =
           formulas.critical_time_step(grid,
                                       points,
-                                      material,
+                                      bodies,
                                       CriticalTimeStepFormula::two_cell,
                                       musl,
                                       fully_reconstructed);

@@ -7,6 +7,7 @@
 #include <impm/core/collective_check.h>
 #include <impm/core/exceptions.h>
 #include <impm/core/parameter_tools.h>
+#include <impm/materials/bodies.h>
 #include <impm/particles/material_points.h>
 
 #include <algorithm>
@@ -17,9 +18,28 @@
 namespace impm
 {
   template <int dim>
-  MaterialPoints<dim>::MaterialPoints()
-      : initial_velocity(dim)
-  {}
+  MaterialPoints<dim>::MaterialPoints() = default;
+
+  template <int dim>
+  void
+  MaterialPoints<dim>::declare_body_parameters(ParameterHandler &prm)
+  {
+    prm.declare_entry(
+      "Particle file",
+      "",
+      Patterns::Anything(),
+      "Optional CSV file with a header x[,y[,z]] and one material point "
+      "per row. When set, Region is not used and a point's mass is "
+      "Density x cell volume / points in its cell. A relative name is "
+      "relative to the parameter file's folder.");
+    prm.enter_subsection("Region");
+    Functions::ParsedFunction<dim>::declare_parameters(prm, 1);
+    prm.set("Function expression", "1");
+    prm.leave_subsection();
+    prm.enter_subsection("Initial velocity");
+    Functions::ParsedFunction<dim>::declare_parameters(prm, dim);
+    prm.leave_subsection();
+  }
 
   template <int dim>
   void
@@ -42,21 +62,17 @@ namespace impm
       "uGIMP (seed 1 eq. 8, 10), each point a box of half the initial "
       "point spacing (Method = iMPM or WCMPM on a grid without Static "
       "refinement: iGIMP and WCGIMP).");
-    prm.declare_entry(
-      "Particle file",
-      "",
-      Patterns::Anything(),
-      "Optional CSV file with a header x[,y[,z]] and one material point "
-      "per row. When set, Region is not used and a point's mass is "
-      "Density x cell volume / points in its cell. A relative name is "
-      "relative to the parameter file's folder.");
-    prm.enter_subsection("Region");
-    Functions::ParsedFunction<dim>::declare_parameters(prm, 1);
-    prm.set("Function expression", "1");
+    declare_body_parameters(prm);
     prm.leave_subsection();
-    prm.enter_subsection("Initial velocity");
-    Functions::ParsedFunction<dim>::declare_parameters(prm, dim);
-    prm.leave_subsection();
+    prm.enter_subsection("Bodies");
+    for (unsigned int k = 0; k < Bodies<dim>::max_n_bodies; ++k)
+      {
+        prm.enter_subsection("Body " + std::to_string(k));
+        prm.enter_subsection("Material points");
+        declare_body_parameters(prm);
+        prm.leave_subsection();
+        prm.leave_subsection();
+      }
     prm.leave_subsection();
   }
 
@@ -68,17 +84,35 @@ namespace impm
     prm.enter_subsection("Material points");
     particles_per_cell = prm.get_integer("Particles per cell");
     gimp               = prm.get("Interpolation") == "GIMP";
-    particle_file      = prm.get("Particle file");
-    if (!particle_file.empty() && particle_file[0] != '/')
-      particle_file = input_directory + "/" + particle_file;
-    prm.enter_subsection("Region");
-    region_expression = parse_function(region, prm, "Material points/Region");
     prm.leave_subsection();
-    prm.enter_subsection("Initial velocity");
-    initial_velocity_expression =
-      parse_function(initial_velocity, prm, "Material points/Initial velocity");
-    prm.leave_subsection();
-    prm.leave_subsection();
+    const unsigned int n_set = Bodies<dim>::n_bodies_set(prm);
+    bodies.clear();
+    for (unsigned int k = 0; k < std::max(n_set, 1u); ++k)
+      {
+        auto body = std::make_unique<BodySeeding>();
+        const auto path = Bodies<dim>::subsection_path(n_set, k);
+        body->prefix = Bodies<dim>::parameter_prefix(n_set, k) + "Material points";
+        for (const std::string &name : path)
+          prm.enter_subsection(name);
+        prm.enter_subsection("Material points");
+        body->particle_file = prm.get("Particle file");
+        if (!body->particle_file.empty() && body->particle_file[0] != '/')
+          body->particle_file = input_directory + "/" + body->particle_file;
+        prm.enter_subsection("Region");
+        body->region_expression =
+          parse_function(body->region, prm, body->prefix + "/Region");
+        prm.leave_subsection();
+        prm.enter_subsection("Initial velocity");
+        body->initial_velocity_expression =
+          parse_function(body->initial_velocity,
+                         prm,
+                         body->prefix + "/Initial velocity");
+        prm.leave_subsection();
+        prm.leave_subsection();
+        for (unsigned int i = 0; i < path.size(); ++i)
+          prm.leave_subsection();
+        bodies.push_back(std::move(body));
+      }
   }
 
   template <int dim>
@@ -86,16 +120,20 @@ namespace impm
   MaterialPoints<dim>::set_initial_properties(ArrayView<double> properties,
                                               const Point<dim> &position,
                                               const double      mass,
-                                              const double      density) const
+                                              const double      density,
+                                              const unsigned int body) const
   {
+    const BodySeeding &seeding = *bodies[body];
     std::fill(properties.begin(), properties.end(), 0.0);
-    properties[Props::mass]   = mass;
-    properties[Props::volume] = mass / density;
+    properties[Props::mass]        = mass;
+    properties[Props::volume]      = mass / density;
+    properties[Props::material_id] = body;
     for (unsigned int d = 0; d < dim; ++d)
       {
-        properties[Props::velocity + d] = initial_velocity.value(position, d);
-        require_finite_value("Material points/Initial velocity",
-                             initial_velocity_expression,
+        properties[Props::velocity + d] =
+          seeding.initial_velocity.value(position, d);
+        require_finite_value(seeding.prefix + "/Initial velocity",
+                             seeding.initial_velocity_expression,
                              position,
                              properties[Props::velocity + d]);
         properties[Props::initial_position + d] = position[d];
@@ -120,26 +158,45 @@ namespace impm
   template <int dim>
   void
   MaterialPoints<dim>::seed(const BackgroundGrid<dim> &grid,
-                            const double               density)
+                            const std::vector<double> &densities)
   {
+    AssertDimension(densities.size(), bodies.size());
     initialize(grid);
     handler.clear_particles(); // seeding again on a refined grid
 
-    if (particle_file.empty())
-      seed_regular(grid, density);
-    else
-      seed_from_file(grid, density);
+    unsigned long long n_seeded = 0;
+    for (unsigned int k = 0; k < bodies.size(); ++k)
+      {
+        const BodySeeding       &body = *bodies[k];
+        const unsigned long long n =
+          body.particle_file.empty() ?
+            seed_regular(grid, k, densities[k], n_seeded) :
+            seed_from_file(grid, k, densities[k], n_seeded);
+        if (n == 0)
+          throw InputError(
+            body.particle_file.empty() ?
+              body.prefix + "/Region/Function expression = " +
+                body.region_expression +
+                " contains no material point: it is > 0.5 at none of the "
+                "regular seeding positions inside the Grid box" +
+                (k > 0 ? " that no body of a lower number has." : ".") :
+              body.prefix + "/Particle file = " + body.particle_file +
+                " has no point inside the Grid box.");
+        n_seeded += n;
+      }
     handler.update_cached_numbers();
+  }
 
-    if (handler.n_global_particles() == 0)
-      throw InputError(
-        particle_file.empty()
-          ? "Material points/Region/Function expression = " +
-              region_expression +
-              " contains no material point: it is > 0.5 at none of the "
-              "regular seeding positions inside the Grid box."
-          : "Material points/Particle file = " + particle_file +
-              " has no point inside the Grid box.");
+  template <int dim>
+  bool
+  MaterialPoints<dim>::claimed_by_earlier_body(const unsigned int body,
+                                               const Point<dim>  &position) const
+  {
+    for (unsigned int k = 0; k < body; ++k)
+      if (bodies[k]->particle_file.empty() &&
+          bodies[k]->region.value(position) > 0.5)
+        return true;
+    return false;
   }
 
   template <int dim>
@@ -159,10 +216,13 @@ namespace impm
   }
 
   template <int dim>
-  void
+  unsigned long long
   MaterialPoints<dim>::seed_regular(const BackgroundGrid<dim> &grid,
-                                    const double               density)
+                                    const unsigned int         body,
+                                    const double               density,
+                                    const unsigned long long   first_id)
   {
+    const BodySeeding &seeding = *bodies[body];
     const unsigned int n          = particles_per_cell;
     const unsigned int n_per_cell = Utilities::pow(n, dim);
 
@@ -181,18 +241,18 @@ namespace impm
                 reference[d] = (rest % n + 0.5) / n;
               const Point<dim> position =
                 grid.mapping.transform_unit_to_real_cell(cell, reference);
-              const double inside = region.value(position);
-              require_finite_value("Material points/Region",
-                                   region_expression,
+              const double inside = seeding.region.value(position);
+              require_finite_value(seeding.prefix + "/Region",
+                                   seeding.region_expression,
                                    position,
                                    inside);
-              if (inside > 0.5)
+              if (inside > 0.5 && !claimed_by_earlier_body(body, position))
                 seeds.emplace_back(cell, reference);
             }
     });
 
     unsigned long long offset =
-      points_on_lower_ranks(seeds.size(), grid.communicator);
+      first_id + points_on_lower_ranks(seeds.size(), grid.communicator);
 
     std::vector<double> properties(n_properties_per_point());
     collective_check<InputError>(grid.communicator, [&]() {
@@ -203,7 +263,8 @@ namespace impm
           set_initial_properties(make_array_view(properties),
                                  position,
                                  density * cell->measure() / n_per_cell,
-                                 density);
+                                 density,
+                                 body);
           handler.insert_particle(position,
                                   reference,
                                   offset++,
@@ -211,16 +272,22 @@ namespace impm
                                   make_array_view(properties));
         }
     });
+    return Utilities::MPI::sum<unsigned long long>(seeds.size(),
+                                                   grid.communicator);
   }
 
   template <int dim>
-  void
+  unsigned long long
   MaterialPoints<dim>::seed_from_file(const BackgroundGrid<dim> &grid,
-                                      const double               density)
+                                      const unsigned int         body,
+                                      const double               density,
+                                      const unsigned long long   first_id)
   {
+    const std::string &particle_file = bodies[body]->particle_file;
+    const std::string  prefix        = bodies[body]->prefix;
     std::ifstream in(particle_file);
     if (!in)
-      throw InputError("Material points/Particle file = " + particle_file +
+      throw InputError(prefix + "/Particle file = " + particle_file +
                        " cannot be read.");
     std::string line;
     // A file written on Windows ends its lines with CR LF.
@@ -239,7 +306,7 @@ namespace impm
       header_ok = header[d] == names[d];
     if (!header_ok)
       throw InputError(
-        "Material points/Particle file = " + particle_file + ": line 1 is <" +
+        prefix + "/Particle file = " + particle_file + ": line 1 is <" +
         line + ">; Dimension = " + std::to_string(dim) + " needs the header " +
         (dim == 1 ? "x" : (dim == 2 ? "x,y" : "x,y,z")) + ".");
     std::vector<Point<dim>> points;
@@ -261,7 +328,7 @@ namespace impm
             ok = static_cast<bool>(value >> p[d]) && value.eof();
           }
         if (!ok)
-          throw InputError("Material points/Particle file = " + particle_file +
+          throw InputError(prefix + "/Particle file = " + particle_file +
                            ", line " + std::to_string(line_number) + ": <" +
                            line + "> is not " + std::to_string(dim) +
                            " comma-separated numbers.");
@@ -272,7 +339,7 @@ namespace impm
             std::ostringstream box;
             box << "(" << grid.lower_corner << ") to (" << grid.upper_corner
                 << ")";
-            throw InputError("Material points/Particle file = " +
+            throw InputError(prefix + "/Particle file = " +
                              particle_file + ", line " +
                              std::to_string(line_number) + ": <" + line +
                              "> lies outside the box " + box.str() +
@@ -300,7 +367,7 @@ namespace impm
                 std::ostringstream where;
                 where << points[indices[c][0]];
                 throw InputError(
-                  "Material points/Particle file = " + particle_file +
+                  prefix + "/Particle file = " + particle_file +
                   ": point " + std::to_string(indices[c][0] + 1) + " at (" +
                   where.str() +
                   ") lies in a solid cell of Grid/Obstacle; the material "
@@ -314,15 +381,17 @@ namespace impm
                 set_initial_properties(make_array_view(properties),
                                        position,
                                        mass,
-                                       density);
+                                       density,
+                                       body);
                 handler.insert_particle(position,
                                         qpoints[c][q],
-                                        indices[c][q],
+                                        first_id + indices[c][q],
                                         cells[c],
                                         make_array_view(properties));
               }
           }
     });
+    return points.size();
   }
 
   template <int dim>

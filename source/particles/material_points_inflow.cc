@@ -108,7 +108,8 @@ namespace impm
         set_initial_properties(make_array_view(properties),
                                p.location,
                                mass,
-                               density);
+                               density,
+                               0); // the one body (Bodies: fluid only)
         const Tensor<1, dim> u = inflow.velocity(p.location, time + dt);
         for (unsigned int d = 0; d < dim; ++d)
           properties[Props::velocity + d] = u[d];

@@ -49,8 +49,11 @@ namespace impm
               0.5 * m * props[Props::velocity + d] * props[Props::velocity + d];
             v[2 + d] += m * props[Props::velocity + d];
           }
-        if (state.material != nullptr)
-          v[1] += state.material->strain_energy(props);
+        if (state.bodies != nullptr)
+          v[1] += (*state.bodies)[state.bodies->size() == 1 ?
+                                    0 :
+                                    Bodies<dim>::body_of(props.data())]
+                    .strain_energy(props);
       }
     Utilities::MPI::sum(v, state.grid.communicator, v);
     return v;

@@ -57,7 +57,9 @@ namespace impm
     const auto &type  = state.level_set->type;
     const auto &p     = *state.pressure;
     const auto *fluid =
-      dynamic_cast<const NewtonianFluid<dim> *>(state.material);
+      state.bodies != nullptr ?
+        dynamic_cast<const NewtonianFluid<dim> *>(&(*state.bodies)[0]) :
+        nullptr;
     // Before the first step (dt = 0) no grid update has made the nodal
     // velocity: the row of t = 0 has the pressure force alone.
     const double mu = fluid != nullptr && state.nodal_velocity != nullptr &&

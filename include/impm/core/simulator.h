@@ -14,7 +14,7 @@
 #include <impm/grid/adaptive_refinement.h>
 #include <impm/grid/background_grid.h>
 #include <impm/grid/cell_table.h>
-#include <impm/materials/material_model.h>
+#include <impm/materials/bodies.h>
 #include <impm/methods/interface.h>
 #include <impm/particles/gimp.h>
 #include <impm/particles/material_points.h>
@@ -164,7 +164,9 @@ namespace impm
     BodyForce<dim>     body_force;
 
     BackgroundGrid<dim>                 grid;
-    std::unique_ptr<MaterialModel<dim>> material;
+    /// The bodies and their material models (body 0 the only one of a
+    /// fluid method).
+    Bodies<dim> bodies;
     MaterialPoints<dim>                 points;
     CriticalTimeStep<dim>               time_stepping;
     Postprocessors<dim>                 postprocessors;

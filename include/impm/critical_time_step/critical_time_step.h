@@ -6,6 +6,7 @@
 
 #include <impm/grid/background_grid.h>
 #include <impm/critical_time_step/critical_time_step_formulas.h>
+#include <impm/materials/bodies.h>
 #include <impm/materials/hyperelastic.h>
 #include <impm/particles/material_points.h>
 
@@ -94,7 +95,7 @@ namespace impm
     double
     critical_time_step(const BackgroundGrid<dim> &grid,
                        const MaterialPoints<dim> &points,
-                       const MaterialModel<dim>  &material,
+                       const Bodies<dim>         &bodies,
                        const LinearAlgebra::distributed::Vector<double>
                                  *mesh_displacement  = nullptr,
                        const bool use_collected_sums = false) const;
@@ -104,7 +105,7 @@ namespace impm
     double
     critical_time_step(const BackgroundGrid<dim>    &grid,
                        const MaterialPoints<dim>    &points,
-                       const MaterialModel<dim>     &material,
+                       const Bodies<dim>            &bodies,
                        const CriticalTimeStepFormula formula,
                        const bool                    musl,
                        const bool                    fully_reconstructed,
@@ -116,7 +117,7 @@ namespace impm
     double
     time_step(const BackgroundGrid<dim> &grid,
               const MaterialPoints<dim> &points,
-              const MaterialModel<dim>  &material,
+              const Bodies<dim>         &bodies,
               const LinearAlgebra::distributed::Vector<double>
                         *mesh_displacement  = nullptr,
               const bool use_collected_sums = false) const;
@@ -130,7 +131,7 @@ namespace impm
      */
     void
     begin_sums(const Triangulation<dim>     &tria,
-               const MaterialModel<dim>     &material,
+               const Bodies<dim>            &bodies,
                const CriticalTimeStepFormula formula) const;
 
     /// One point of the cell with active index @p cell_index: its reference
@@ -149,8 +150,11 @@ namespace impm
       auto        &m    = moments[cell_index];
       const double mass = properties[Props::mass];
       const double rho  = mass / properties[Props::volume];
+      const auto  &body = sums_bodies[sums_bodies.size() == 1 ?
+                                        0 :
+                                        Bodies<dim>::body_of(properties)];
       Tensor<2, dim> F;
-      if (sums_hyperelastic != nullptr)
+      if (body.hyperelastic != nullptr)
         F = read_deformation_gradient<dim>(properties +
                                            Props::deformation_gradient);
       for (unsigned int d = 0; d < dim; ++d)
@@ -160,9 +164,9 @@ namespace impm
           // no limit. A finite-strain solid's M is the longitudinal
           // modulus of its present state.
           const double M =
-            sums_hyperelastic != nullptr ?
-              sums_hyperelastic->longitudinal_modulus(F, d) :
-              sums_wave_modulus;
+            body.hyperelastic != nullptr ?
+              body.hyperelastic->longitudinal_modulus(F, d) :
+              body.wave_modulus;
           const double c2 =
             std::max(M + (sound_speed_modification ?
                             properties[Props::stress + d] :
@@ -208,8 +212,14 @@ namespace impm
     mutable const Triangulation<dim>  *table_triangulation = nullptr;
     mutable bool                       table_changed       = true;
     mutable boost::signals2::connection table_connection;
-    mutable double                   sums_wave_modulus = 0;
-    mutable const Hyperelastic<dim> *sums_hyperelastic = nullptr;
+    /// Per body: the constant modulus, or the finite-strain model whose
+    /// modulus follows the point's F.
+    struct BodyModulus
+    {
+      double                   wave_modulus = 0;
+      const Hyperelastic<dim> *hyperelastic = nullptr;
+    };
+    mutable std::vector<BodyModulus> sums_bodies;
     mutable bool   sums_full_moments = true;
   };
 } // namespace impm

@@ -4,6 +4,7 @@
 
 #include <impm/grid/background_grid.h>
 #include <impm/critical_time_step/critical_time_step.h>
+#include <impm/materials/bodies.h>
 #include <impm/materials/linear_elastic.h>
 #include <impm/particles/material_points.h>
 
@@ -46,7 +47,7 @@ namespace impm
     /// @p output_directory/stability.csv.
     void
     run(const BackgroundGrid<dim> &grid,
-        const LinearElastic<dim>  &material,
+        const Bodies<dim>         &bodies,
         const std::string         &output_directory,
         std::ostream              &progress_stream) const;
 

@@ -11,7 +11,7 @@
 #include <impm/grid/adaptive_refinement.h>
 #include <impm/grid/background_grid.h>
 #include <impm/grid/cell_table.h>
-#include <impm/materials/material_model.h>
+#include <impm/materials/bodies.h>
 #include <impm/methods/explicit/explicit_mpm.h>
 #include <impm/particles/gimp.h>
 #include <impm/particles/material_points.h>
@@ -44,7 +44,7 @@ namespace impm
     {
       BackgroundGrid<dim>            &grid;
       MaterialPoints<dim>            &points;
-      const MaterialModel<dim>       &material;
+      const Bodies<dim>              &bodies;
       CellTable<dim>                 &cells;
       LevelSet<dim>                  &level_set;
       GIMPInterpolation<dim>         &gimp;
@@ -165,7 +165,7 @@ namespace impm
       virtual void
       fill_state(SimulationState<dim> &state) const
       {
-        state.material       = &scene.material;
+        state.bodies         = &scene.bodies;
         state.nodal_mass     = &mpm.mass;
         state.nodal_velocity = &mpm.velocity_new;
       }
@@ -216,7 +216,7 @@ namespace impm
           , mpm(scene.grid,
                 scene.cells,
                 scene.points,
-                scene.material,
+                scene.bodies,
                 scene.body_force)
       {
         mpm.timer = &scene.timer;

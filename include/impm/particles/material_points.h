@@ -39,12 +39,13 @@ namespace impm
     void
     parse_parameters(ParameterHandler &prm, const std::string &input_directory);
 
-    /// Seeds the points on @p grid (whose triangulation must exist) with
-    /// the given density, replacing any seeded before (the adaptive
-    /// refinement of the set-up seeds again on the refined grid). Throws
-    /// InputError when no point is seeded.
+    /// Seeds the points of every body on @p grid (whose triangulation must
+    /// exist), body k with density @p densities[k] and material id k,
+    /// replacing any seeded before (the adaptive refinement of the set-up
+    /// seeds again on the refined grid). Throws InputError when a body has
+    /// no point.
     void
-    seed(const BackgroundGrid<dim> &grid, const double density);
+    seed(const BackgroundGrid<dim> &grid, const std::vector<double> &densities);
 
     /// Attaches the (empty) handler to @p grid's triangulation; seed()
     /// starts with it, a resumed run (Checkpoint) loads the points into it.
@@ -201,23 +202,55 @@ namespace impm
     unsigned long long n_stopped_at_obstacle = 0;
     /// Interpolation = GIMP.
     bool                           gimp = false;
-    Functions::ParsedFunction<dim> region;
-    Functions::ParsedFunction<dim> initial_velocity;
-    std::string                    particle_file;
+
+    /// How one body is seeded: its Region and Initial velocity, or its
+    /// Particle file (Bodies; the one body of `Material points`).
+    struct BodySeeding
+    {
+      BodySeeding()
+          : initial_velocity(dim)
+      {}
+      /// "Material points" or "Bodies/Body k/Material points".
+      std::string                    prefix;
+      Functions::ParsedFunction<dim> region;
+      Functions::ParsedFunction<dim> initial_velocity;
+      std::string                    region_expression;
+      std::string                    initial_velocity_expression;
+      std::string                    particle_file;
+    };
+    /// Per body (material id), in order.
+    std::vector<std::unique_ptr<BodySeeding>> bodies;
 
   private:
-    void
-    seed_regular(const BackgroundGrid<dim> &grid, const double density);
-    void
-    seed_from_file(const BackgroundGrid<dim> &grid, const double density);
+    /// Declares Region, Initial velocity and Particle file in the present
+    /// subsection.
+    static void
+    declare_body_parameters(ParameterHandler &prm);
+
+    /// Seeds body @p body and returns how many points it has on all ranks;
+    /// ids follow from @p first_id on.
+    unsigned long long
+    seed_regular(const BackgroundGrid<dim> &grid,
+                 const unsigned int         body,
+                 const double               density,
+                 const unsigned long long   first_id);
+    unsigned long long
+    seed_from_file(const BackgroundGrid<dim> &grid,
+                   const unsigned int         body,
+                   const double               density,
+                   const unsigned long long   first_id);
+    /// Whether a body before @p body has the point at @p position (the
+    /// lowest number has a point where regions overlap).
+    bool
+    claimed_by_earlier_body(const unsigned int body,
+                            const Point<dim>  &position) const;
     void
     set_initial_properties(ArrayView<double> properties,
                            const Point<dim> &position,
                            const double      mass,
-                           const double      density) const;
+                           const double      density,
+                           const unsigned int body) const;
 
-    std::string        region_expression;
-    std::string        initial_velocity_expression;
     unsigned long long n_removed_total = 0;
     unsigned long long n_injected_total = 0;
     /// Per inflow face, per site: the box cell (owned or ghost) whose

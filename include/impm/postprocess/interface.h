@@ -7,7 +7,7 @@
 #include <impm/free_surface/level_set.h>
 #include <impm/grid/background_grid.h>
 #include <impm/grid/cell_table.h>
-#include <impm/materials/material_model.h>
+#include <impm/materials/bodies.h>
 #include <impm/particles/material_points.h>
 
 #include <functional>
@@ -26,8 +26,9 @@ namespace impm
     const BackgroundGrid<dim> &grid;
     const MaterialPoints<dim> &points;
     double                     time;
-    /// The body's material model: its strain energy (0 for a fluid).
-    const MaterialModel<dim> *material = nullptr;
+    /// The bodies and their material models (the strain energy, 0 for a
+    /// fluid).
+    const Bodies<dim> *bodies = nullptr;
     /// Fluids only (nullptr otherwise): the cell table, the level set of
     /// the present particles and the cell pressure (owned and ghost cells).
     const CellTable<dim>      *cells     = nullptr;

@@ -30,7 +30,7 @@ namespace impm
       return this->scene.time_stepping.time_step(
         this->scene.grid,
         this->scene.points,
-        this->scene.material,
+        this->scene.bodies,
         mpm.moving_mesh_started ? &mpm.displacement : nullptr,
         /*use_collected_sums=*/true);
     }

@@ -349,6 +349,11 @@ namespace impm
     using Props                         = ParticleProperties<dim>;
     constexpr unsigned int n_components = Props::n_tensor_components;
     double                *stress       = props + Props::stress;
+    const BodyModel       &body =
+      body_models[body_models.size() == 1 ? 0 : Bodies<dim>::body_of(props)];
+    const auto *const hyperelastic = body.hyperelastic;
+    const auto *const elastic      = body.elastic;
+    const auto *const fluid        = body.fluid;
     // dt tr(L), the small-strain volume change.
     double trace_de = 0;
     for (unsigned int a = 0; a < dim; ++a)
@@ -363,7 +368,7 @@ namespace impm
           dt);
         write_deformation_gradient(F, props + Props::deformation_gradient);
         const double J       = determinant(F);
-        props[Props::volume] = J * props[Props::mass] / reference_density;
+        props[Props::volume] = J * props[Props::mass] / body.reference_density;
         if (J > 0)
           write_symmetric_tensor(hyperelastic->cauchy_stress(F), stress);
       }
@@ -489,7 +494,7 @@ namespace impm
   {
     if (time_step_sums != nullptr)
       time_step_sums->begin_sums(grid.get_triangulation(),
-                                 model,
+                                 bodies,
                                  time_step_sums->formula);
     // After the first P2G, which collects the formula's sums: dt, Delta t^n
     // of eq. 10 for the velocities, and Delta t^{n-1/2} for USF's stress,

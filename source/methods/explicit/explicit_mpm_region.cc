@@ -21,18 +21,21 @@ namespace impm
   ExplicitMPM<dim>::ExplicitMPM(const BackgroundGrid<dim> &grid,
                                 CellTable<dim>            &cells,
                                 MaterialPoints<dim>       &points,
-                                const MaterialModel<dim>  &model,
+                                const Bodies<dim>         &bodies,
                                 const Tensor<1, dim>      &body_force)
       : grid(grid)
       , cells(cells)
       , points(points)
-      , model(model)
-      , elastic(dynamic_cast<const LinearElastic<dim> *>(&model))
-      , hyperelastic(dynamic_cast<const Hyperelastic<dim> *>(&model))
-      , fluid(dynamic_cast<const NewtonianFluid<dim> *>(&model))
-      , reference_density(model.reference_density())
+      , bodies(bodies)
       , body_force(body_force)
-  {}
+  {
+    for (unsigned int k = 0; k < bodies.size(); ++k)
+      body_models.push_back(
+        {dynamic_cast<const LinearElastic<dim> *>(&bodies[k]),
+         dynamic_cast<const Hyperelastic<dim> *>(&bodies[k]),
+         dynamic_cast<const NewtonianFluid<dim> *>(&bodies[k]),
+         bodies[k].reference_density()});
+  }
 
   template <int dim>
   void
@@ -188,7 +191,7 @@ namespace impm
   template ExplicitMPM<dim>::ExplicitMPM(const BackgroundGrid<dim> &,          \
                                          CellTable<dim> &,                     \
                                          MaterialPoints<dim> &,                \
-                                         const MaterialModel<dim> &,           \
+                                         const Bodies<dim> &,                  \
                                          const Tensor<1, dim> &);              \
   template void ExplicitMPM<dim>::reinit_nodal_fields();                       \
   template void ExplicitMPM<dim>::add_nodal_field(Vector &);                   \

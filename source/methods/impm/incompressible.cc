@@ -17,7 +17,7 @@ namespace impm
         , impm(scene.grid,
                scene.points,
                this->mpm,
-               dynamic_cast<const NewtonianFluid<dim> &>(scene.material),
+               dynamic_cast<const NewtonianFluid<dim> &>(scene.bodies[0]),
                scene.body_force,
                scene.cells,
                scene.level_set)

@@ -8,7 +8,7 @@ namespace impm
     template <int dim>
     WeaklyCompressible<dim>::WeaklyCompressible(const Scene<dim> &scene)
         : Explicit<dim>(scene)
-        , fluid(dynamic_cast<const NewtonianFluid<dim> &>(scene.material))
+        , fluid(dynamic_cast<const NewtonianFluid<dim> &>(scene.bodies[0]))
     {}
 
     template <int dim>

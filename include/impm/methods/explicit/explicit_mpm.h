@@ -8,6 +8,7 @@
 #include <impm/grid/background_grid.h>
 #include <impm/critical_time_step/critical_time_step.h>
 #include <impm/particles/gimp.h>
+#include <impm/materials/bodies.h>
 #include <impm/materials/hyperelastic.h>
 #include <impm/materials/linear_elastic.h>
 #include <impm/particles/material_points.h>
@@ -64,7 +65,7 @@ namespace impm
     ExplicitMPM(const BackgroundGrid<dim> &grid,
                 CellTable<dim>            &cells,
                 MaterialPoints<dim>       &points,
-                const MaterialModel<dim>  &model,
+                const Bodies<dim>         &bodies,
                 const Tensor<1, dim>      &body_force);
 
     /// Sizes the nodal vectors after the grid's dofs were (re)distributed.
@@ -250,7 +251,7 @@ namespace impm
     double
     gimp_half_length(const double m) const
     {
-      return 0.5 * std::pow(m / reference_density, 1. / dim);
+      return 0.5 * std::pow(m / body_models[0].reference_density, 1. / dim);
     }
 
     /// The GIMP weights of @p particle in cell @p c (of the CellTable
@@ -372,16 +373,20 @@ namespace impm
     const BackgroundGrid<dim> &grid;
     CellTable<dim>            &cells;
     MaterialPoints<dim>       &points;
-    /// The body's material (doc/architecture.md, "Material models"): the
-    /// stress pass calls the concrete model's inline update, picked here
-    /// once: the elastic rate form (seed 2 eq. 27-28), the stress of F of
-    /// a finite-strain solid, or, for a fluid, the equation of state of
-    /// WCMPM (seed 1 eq. 19-20, 24).
-    const MaterialModel<dim>  &model;
-    const LinearElastic<dim>  *elastic;
-    const Hyperelastic<dim>   *hyperelastic;
-    const NewtonianFluid<dim> *fluid;
-    const double               reference_density;
+    const Bodies<dim>         &bodies;
+    /// Per body, its material (doc/architecture.md, "Material models"):
+    /// the stress pass calls the concrete model's update, picked here once:
+    /// the elastic rate form (seed 2 eq. 27-28), the stress of F of a
+    /// finite-strain solid, or, for a fluid, the equation of state of
+    /// WCMPM (seed 1 eq. 19-20, 24). Exactly one pointer is set.
+    struct BodyModel
+    {
+      const LinearElastic<dim>  *elastic;
+      const Hyperelastic<dim>   *hyperelastic;
+      const NewtonianFluid<dim> *fluid;
+      double                     reference_density;
+    };
+    std::vector<BodyModel> body_models;
     /// The body force per unit mass (BodyForce::value(): gravity minus the
     /// frame's acceleration), which the Simulator updates before each step.
     const Tensor<1, dim>      &body_force;
