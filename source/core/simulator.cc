@@ -226,10 +226,12 @@ namespace impm
       {
         const std::string bodies =
           "Bodies/Number of bodies = " + std::to_string(n_set);
-        if (parameters.fluid())
-          throw InputError(bodies + " needs Method = explicit, not " + name +
-                           ": the bodies are solids, and a fluid with solid "
-                           "bodies is not built yet (doc/solids_and_fsi.md).");
+        if (parameters.method == Method::iMPM)
+          throw InputError(bodies + " needs Method = explicit (solids) or "
+                           "WCMPM (body 0 the fluid, the others solids), not " +
+                           name +
+                           ": the incompressible fluid with solid bodies is "
+                           "not built yet (doc/solids_and_fsi.md).");
         if (parameters.mode == Mode::stability_analysis && n_set > 1)
           throw InputError(bodies + " is not allowed with Mode = stability "
                            "analysis, which takes one body.");
@@ -269,12 +271,18 @@ namespace impm
           prm.leave_subsection();
         const std::string entry =
           Bodies<dim>::parameter_prefix(n_set, k) + "Material/Model";
-        if (parameters.fluid() != (model == "Newtonian fluid"))
-          throw InputError(entry + " = " + model +
-                           " does not go with Method = " + name +
-                           ": Method = explicit takes Model = linear elastic, "
-                           "neo-Hookean or St. Venant-Kirchhoff, Method = "
-                           "iMPM and WCMPM take Model = Newtonian fluid.");
+        // The fluid methods' fluid is body 0; WCMPM's further bodies are
+        // solids in it (doc/solids_and_fsi.md).
+        const bool fluid_body = parameters.fluid() && k == 0;
+        if (fluid_body != (model == "Newtonian fluid"))
+          throw InputError(
+            entry + " = " + model + " does not go with Method = " + name +
+            (k == 0 ?
+               ": Method = explicit takes Model = linear elastic, "
+               "neo-Hookean or St. Venant-Kirchhoff, Method = iMPM and WCMPM "
+               "take Model = Newtonian fluid." :
+               ": the bodies after body 0 are solids (Model = linear "
+               "elastic, neo-Hookean or St. Venant-Kirchhoff)."));
         if (parameters.mode == Mode::stability_analysis &&
             !parameters.fluid() && model != "linear elastic")
           throw InputError("Mode = stability analysis needs " + entry +

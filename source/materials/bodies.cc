@@ -17,8 +17,9 @@ namespace impm
       "Body N-1, each with its own Material and Material points (Region, "
       "Initial velocity, Particle file); Material points/Particles per cell "
       "and Interpolation stay common. A point's material id is its body's "
-      "number; where regions overlap, the body of the lowest number has the "
-      "point (doc/parameters.md).");
+      "number; where regions overlap, the body of the highest number has the "
+      "point (a solid placed into body 0's fluid, doc/parameters.md). Method "
+      "= WCMPM: body 0 is the fluid, the others solids.");
     for (unsigned int k = 0; k < max_n_bodies; ++k)
       {
         prm.enter_subsection("Body " + std::to_string(k));

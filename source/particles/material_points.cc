@@ -179,7 +179,9 @@ namespace impm
                 body.region_expression +
                 " contains no material point: it is > 0.5 at none of the "
                 "regular seeding positions inside the Grid box" +
-                (k > 0 ? " that no body of a lower number has." : ".") :
+                (k + 1 < bodies.size() ?
+                   " that no body of a higher number has." :
+                   ".") :
               body.prefix + "/Particle file = " + body.particle_file +
                 " has no point inside the Grid box.");
         n_seeded += n;
@@ -189,10 +191,10 @@ namespace impm
 
   template <int dim>
   bool
-  MaterialPoints<dim>::claimed_by_earlier_body(const unsigned int body,
-                                               const Point<dim>  &position) const
+  MaterialPoints<dim>::claimed_by_later_body(const unsigned int body,
+                                             const Point<dim>  &position) const
   {
-    for (unsigned int k = 0; k < body; ++k)
+    for (unsigned int k = body + 1; k < bodies.size(); ++k)
       if (bodies[k]->particle_file.empty() &&
           bodies[k]->region.value(position) > 0.5)
         return true;
@@ -246,7 +248,7 @@ namespace impm
                                    seeding.region_expression,
                                    position,
                                    inside);
-              if (inside > 0.5 && !claimed_by_earlier_body(body, position))
+              if (inside > 0.5 && !claimed_by_later_body(body, position))
                 seeds.emplace_back(cell, reference);
             }
     });

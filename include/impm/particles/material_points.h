@@ -239,11 +239,12 @@ namespace impm
                    const unsigned int         body,
                    const double               density,
                    const unsigned long long   first_id);
-    /// Whether a body before @p body has the point at @p position (the
-    /// lowest number has a point where regions overlap).
+    /// Whether a body after @p body has the point at @p position: where
+    /// regions overlap, the highest number has the point (a solid body is
+    /// placed into the fluid of body 0).
     bool
-    claimed_by_earlier_body(const unsigned int body,
-                            const Point<dim>  &position) const;
+    claimed_by_later_body(const unsigned int body,
+                          const Point<dim>  &position) const;
     void
     set_initial_properties(ArrayView<double> properties,
                            const Point<dim> &position,

@@ -246,12 +246,17 @@ namespace impm
     /// weights (seed 1 eq. 8, 10) instead of the cell's Q1 functions.
     const GIMPInterpolation<dim> *gimp = nullptr;
 
-    /// uGIMP's constant half-length of a point of mass @p m: half the edge
-    /// of its initial domain, (m / rho_0)^(1/dim) / 2.
+    /// uGIMP's constant half-length of a point with @p properties: half
+    /// the edge of its initial domain, (m / rho_0)^(1/dim) / 2, rho_0 its
+    /// body's.
     double
-    gimp_half_length(const double m) const
+    gimp_half_length(const ArrayView<const double> &properties) const
     {
-      return 0.5 * std::pow(m / body_models[0].reference_density, 1. / dim);
+      const unsigned int body =
+        body_models.size() == 1 ? 0 : Bodies<dim>::body_of(properties.data());
+      return 0.5 * std::pow(properties[ParticleProperties<dim>::mass] /
+                              body_models[body].reference_density,
+                            1. / dim);
     }
 
     /// The GIMP weights of @p particle in cell @p c (of the CellTable
@@ -263,8 +268,7 @@ namespace impm
       gimp->evaluate(
         c,
         particle.get_location(),
-        gimp_half_length(
-          particle.get_properties()[ParticleProperties<dim>::mass]),
+        gimp_half_length(particle.get_properties()),
         gimp_weights);
       return gimp_weights;
     }
