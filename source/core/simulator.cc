@@ -242,14 +242,8 @@ namespace impm
           {{"Material points/Region", "Function expression", "1"}}};
         for (const auto &[section, entry, fallback] : top_level)
           {
-            for (const std::string &s :
-                 Utilities::split_string_list(section, '/'))
-              prm.enter_subsection(s);
-            const std::string value = prm.get(entry);
-            for (unsigned int i = 0;
-                 i < Utilities::split_string_list(section, '/').size();
-                 ++i)
-              prm.leave_subsection();
+            const std::string value =
+              prm.get(Utilities::split_string_list(section, '/'), entry);
             if (value != fallback)
               throw InputError(section + "/" + entry + " = " + value +
                                " is not used with " + bodies +
@@ -261,14 +255,9 @@ namespace impm
       }
     for (unsigned int k = 0; k < std::max(n_set, 1u); ++k)
       {
-        const auto path = Bodies<dim>::subsection_path(n_set, k);
-        for (const std::string &s : path)
-          prm.enter_subsection(s);
-        prm.enter_subsection("Material");
-        const std::string model = prm.get("Model");
-        prm.leave_subsection();
-        for (unsigned int i = 0; i < path.size(); ++i)
-          prm.leave_subsection();
+        auto path = Bodies<dim>::subsection_path(n_set, k);
+        path.push_back("Material");
+        const std::string model = prm.get(path, "Model");
         const std::string entry =
           Bodies<dim>::parameter_prefix(n_set, k) + "Material/Model";
         // The fluid methods' fluid is body 0; WCMPM's further bodies are

@@ -1,4 +1,5 @@
 #include <impm/core/exceptions.h>
+#include <impm/core/parameter_tools.h>
 #include <impm/materials/bodies.h>
 
 namespace impm
@@ -66,25 +67,19 @@ namespace impm
     models.clear();
     for (unsigned int k = 0; k < std::max(n_set, 1u); ++k)
       {
-        const auto path = subsection_path(n_set, k);
-        for (const std::string &s : path)
-          prm.enter_subsection(s);
+        const SubsectionScope body(prm, subsection_path(n_set, k));
         try
           {
             models.push_back(create_material_model<dim>(prm));
           }
         catch (const InputError &e)
           {
-            for (unsigned int i = 0; i < path.size(); ++i)
-              prm.leave_subsection();
             // The model's message names Material/...; say which body's.
             const std::string what = e.what();
-            const std::string prefix = parameter_prefix(n_set, k);
-            throw InputError(what.find("Material/") == 0 ? prefix + what :
-                                                           what);
+            throw InputError(what.find("Material/") == 0 ?
+                               parameter_prefix(n_set, k) + what :
+                               what);
           }
-        for (unsigned int i = 0; i < path.size(); ++i)
-          prm.leave_subsection();
       }
   }
 

@@ -90,11 +90,10 @@ namespace impm
     for (unsigned int k = 0; k < std::max(n_set, 1u); ++k)
       {
         auto body = std::make_unique<BodySeeding>();
-        const auto path = Bodies<dim>::subsection_path(n_set, k);
         body->prefix = Bodies<dim>::parameter_prefix(n_set, k) + "Material points";
-        for (const std::string &name : path)
-          prm.enter_subsection(name);
-        prm.enter_subsection("Material points");
+        auto path = Bodies<dim>::subsection_path(n_set, k);
+        path.push_back("Material points");
+        const SubsectionScope subsection(prm, path);
         body->particle_file = prm.get("Particle file");
         if (!body->particle_file.empty() && body->particle_file[0] != '/')
           body->particle_file = input_directory + "/" + body->particle_file;
@@ -108,9 +107,6 @@ namespace impm
                          prm,
                          body->prefix + "/Initial velocity");
         prm.leave_subsection();
-        prm.leave_subsection();
-        for (unsigned int i = 0; i < path.size(); ++i)
-          prm.leave_subsection();
         bodies.push_back(std::move(body));
       }
   }

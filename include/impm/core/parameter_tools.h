@@ -114,6 +114,39 @@ namespace impm
   entry_was_set(const dealii::ParameterHandler &prm, const std::string &path);
 
   /**
+   * Enters the subsections of @p path (outermost first) and leaves them
+   * again when it goes out of scope, also when an exception unwinds: for
+   * reading a body's subsections with the functions that read the one-body
+   * scene's (Bodies).
+   */
+  class SubsectionScope
+  {
+  public:
+    SubsectionScope(dealii::ParameterHandler       &prm,
+                    const std::vector<std::string> &path)
+        : prm(prm)
+    {
+      for (const std::string &name : path)
+        {
+          prm.enter_subsection(name);
+          ++depth;
+        }
+    }
+    ~SubsectionScope()
+    {
+      for (; depth > 0; --depth)
+        prm.leave_subsection();
+    }
+    SubsectionScope(const SubsectionScope &) = delete;
+    SubsectionScope &
+    operator=(const SubsectionScope &) = delete;
+
+  private:
+    dealii::ParameterHandler &prm;
+    unsigned int              depth = 0;
+  };
+
+  /**
    * Applies a --set override 'Subsection/Subsection/Name=value'.
    * Throws InputError naming the override when the entry does not exist or
    * the value does not match its pattern.
