@@ -226,12 +226,6 @@ namespace impm
       {
         const std::string bodies =
           "Bodies/Number of bodies = " + std::to_string(n_set);
-        if (parameters.method == Method::iMPM)
-          throw InputError(bodies + " needs Method = explicit (solids) or "
-                           "WCMPM (body 0 the fluid, the others solids), not " +
-                           name +
-                           ": the incompressible fluid with solid bodies is "
-                           "not built yet (doc/solids_and_fsi.md).");
         if (parameters.mode == Mode::stability_analysis && n_set > 1)
           throw InputError(bodies + " is not allowed with Mode = stability "
                            "analysis, which takes one body.");

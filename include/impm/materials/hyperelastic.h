@@ -42,6 +42,12 @@ namespace impm
       return constants.wave_modulus();
     }
 
+    double
+    shear_modulus() const override
+    {
+      return constants.mu;
+    }
+
     bool
     needs_deformation_gradient() const override
     {

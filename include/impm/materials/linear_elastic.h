@@ -78,6 +78,12 @@ namespace impm
       return lambda + 2 * mu;
     }
 
+    double
+    shear_modulus() const override
+    {
+      return mu;
+    }
+
     double density        = 0;
     double youngs_modulus = 0;
     double poissons_ratio = 0;

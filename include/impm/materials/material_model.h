@@ -53,6 +53,15 @@ namespace impm
     virtual double
     strain_energy(const ArrayView<const double> &properties) const = 0;
 
+    /// mu, the shear modulus of a solid (0 for a fluid): a solid in the
+    /// incompressible fluid of iMPM carries its deviatoric stress only, and
+    /// its shear wave sets the time step (doc/solids_and_fsi.md).
+    virtual double
+    shear_modulus() const
+    {
+      return 0;
+    }
+
     /// Whether the points carry the deformation gradient
     /// (ParticleProperties::deformation_gradient): the finite-strain models.
     virtual bool

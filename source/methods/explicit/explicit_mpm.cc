@@ -413,6 +413,17 @@ namespace impm
 
   template <int dim>
   void
+  ExplicitMPM<dim>::update_point_stress(double                     *properties,
+                                        const Tensor<2, dim>       &L,
+                                        const double                dt,
+                                        const types::particle_index id,
+                                        InvertedVolumes &inverted) const
+  {
+    update_particle_stress(properties, L, dt, id, inverted);
+  }
+
+  template <int dim>
+  void
   ExplicitMPM<dim>::check_volumes(const InvertedVolumes &inverted,
                                   const double           dt) const
   {

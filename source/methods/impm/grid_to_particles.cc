@@ -128,6 +128,7 @@ namespace impm
     using particle_iterator = typename ExplicitMPM<dim>::particle_iterator;
     const bool   viscous    = fluid.viscosity > 0;
     const double chi        = pic_fraction;
+    typename ExplicitMPM<dim>::InvertedVolumes inverted;
 
     double largest_increment = 0; // |sum N (v^{n+1} - v^n)|^2
     double largest_move      = 0; // |x^{n+1} - x^n|_d / h_d, in cells
@@ -143,7 +144,10 @@ namespace impm
                             particle_iterator          &it,
                             const PointGridValues<dim> &values) {
       ArrayView<double> props = it->get_properties();
-      // PIC/FLIP blend (eq. 54-55).
+      // PIC/FLIP blend (eq. 54-55), the same for the solids' points: a
+      // blend per body would move momentum between bodies that share nodes
+      // (measured: +30 % in 0.3 s with FLIP for a solid in a drop, doc/
+      // solids_and_fsi.md).
       for (unsigned int d = 0; d < dim; ++d)
         props[Props::velocity + d] =
           chi * values.velocity[d] +
@@ -175,7 +179,18 @@ namespace impm
       // sigma = s - p I (eq. 24; only s enters the internal force), with
       // the cell's pressure.
       SymmetricTensor<2, dim> sigma;
-      if (viscous)
+      if (with_solids && Bodies<dim>::body_of(props.data()) > 0)
+        {
+          // Its model's stress from F (or the rate form) with the new grid
+          // velocity, of which the deviator stays: the volumetric stress of
+          // a solid in the projection is the pressure (doc/
+          // solids_and_fsi.md).
+          mpm.update_point_stress(
+            props.data(), values.gradient, dt, it->get_id(), inverted);
+          sigma = deviator(
+            read_symmetric_tensor<dim>(&props[Props::stress]));
+        }
+      else if (viscous)
         sigma = fluid.deviatoric_stress(symmetrize(values.gradient));
       const double p_cell = level_set.type[c] == CellType::fluid
                               ? reported[c]
@@ -186,13 +201,15 @@ namespace impm
     };
     using GridValues          = typename ExplicitMPM<dim>::GridValues;
     constexpr unsigned int moving = GridValues::value | GridValues::increment;
-    if (viscous)
+    if (viscous || with_solids)
       mpm.template for_each_point<moving | GridValues::gradient>(
         mpm.velocity_new, &mpm.velocity_old, update);
     else
       mpm.template for_each_point<moving>(mpm.velocity_new,
                                           &mpm.velocity_old,
                                           update);
+    if (with_solids)
+      mpm.check_volumes(inverted, dt);
 
     // The largest acceleration of a point in this step, pressure included:
     // the next step's advective limit uses it (at least |g|).

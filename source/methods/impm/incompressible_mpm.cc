@@ -28,6 +28,8 @@ namespace impm
           return "viscosity";
         case TimeStepLimit::capillary:
           return "capillary";
+        case TimeStepLimit::shear_wave:
+          return "shear wave";
         case TimeStepLimit::maximum:
           return "maximum time step";
         case TimeStepLimit::fixed:
@@ -92,7 +94,7 @@ namespace impm
   IncompressibleMPM<dim>::IncompressibleMPM(const BackgroundGrid<dim> &grid,
                                             MaterialPoints<dim>       &points,
                                             ExplicitMPM<dim>          &mpm,
-                                            const NewtonianFluid<dim> &fluid,
+                                            const Bodies<dim>         &bodies,
                                             const Tensor<1, dim>      &body_force,
                                             CellTable<dim>            &table,
                                             LevelSet<dim> &level_set)
@@ -101,13 +103,18 @@ namespace impm
       , grid(grid)
       , points(points)
       , mpm(mpm)
-      , fluid(fluid)
+      , fluid(dynamic_cast<const NewtonianFluid<dim> &>(bodies[0]))
+      , with_solids(bodies.size() > 1)
       , body_force(body_force)
   {
+    for (unsigned int k = 1; k < bodies.size(); ++k)
+      solid_shear_wave_speed_2 =
+        std::max(solid_shear_wave_speed_2,
+                 bodies[k].shear_modulus() / bodies[k].reference_density());
     // The engine's internal force: the deviatoric stress only, the pressure
     // comes from the Poisson problem (seed 1 eq. 26-27); none at all for an
-    // inviscid fluid.
-    mpm.internal_force = fluid.viscosity > 0 ?
+    // inviscid fluid without solids.
+    mpm.internal_force = fluid.viscosity > 0 || with_solids ?
                            ExplicitMPM<dim>::InternalForce::deviatoric :
                            ExplicitMPM<dim>::InternalForce::none;
     mpm.viscosity      = fluid.viscosity;
@@ -142,6 +149,8 @@ namespace impm
       }
     for (Vector *field : {&gradient, &weight, &fluid_node, &velocity_star})
       mpm.add_nodal_field(*field);
+    if (with_solids)
+      mpm.add_nodal_field(nodal_volume);
   }
 
   template <int dim>
@@ -192,6 +201,8 @@ namespace impm
     // solve with the same matrix in the steps whose end is written and
     // whose dt is not the last one (doc/incompressible_mpm.md, "The
     // pressure of the increment").
+    if (with_solids)
+      update_density_ratio();
     laplacian.resize(divergence.size()); // read at the owned fluid cells
     for (const unsigned int c : level_set.owned_region)
       laplacian[c] = fluid.density / dt * divergence[c];
@@ -229,6 +240,60 @@ namespace impm
           pressure_of_forces[c] = p[c] - pressure_of_forces[c];
           pressure_of_forces_cells.push_back(c);
         }
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::update_density_ratio()
+  {
+    // k = rho_fluid / rho_cell with rho_cell = sum m_p / sum V_p: 1 in the
+    // fluid, rho_fluid / rho_solid in a solid, between them where a cell
+    // holds both (doc/solids_and_fsi.md).
+    using Props = ParticleProperties<dim>;
+    auto &k     = pressure_problem.density_ratio;
+    k.assign(table.n_cells(), 1.);
+    for (const unsigned int c : mpm.occupied_cells())
+      {
+        double mass = 0, volume = 0;
+        for (const auto &point : points.handler.particles_in_cell(table.cells[c]))
+          {
+            mass += point.get_properties()[Props::mass];
+            volume += point.get_properties()[Props::volume];
+          }
+        if (mass > 0 && volume > 0)
+          k[c] = fluid.density * volume / mass;
+      }
+    table.exchange_to_ghosts(k);
+
+    // V_I = sum_p N_Ip V_p (Q1, hanging nodes condensed onto their masters
+    // as in the P2G of the mass).
+    zero_in_region(nodal_volume);
+    const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
+    std::vector<types::global_dof_index> dofs(n_dofs);
+    dealii::Vector<double>               local(n_dofs);
+    Q1Shape<dim>                         shape;
+    for (const unsigned int c : mpm.occupied_cells())
+      {
+        std::array<double, dim> inverse_h;
+        for (unsigned int d = 0; d < dim; ++d)
+          inverse_h[d] = 1. / table.extents[c][d];
+        local = 0;
+        for (const auto &point :
+             points.handler.particles_in_cell(table.cells[c]))
+          {
+            shape.evaluate(point.get_reference_location(), inverse_h);
+            const double V = point.get_properties()[Props::volume];
+            for (unsigned int v = 0; v < (1u << dim); ++v)
+              for (unsigned int d = 0; d < dim; ++d)
+                local[grid.local_dof[v][d]] += shape.value[v] * V;
+          }
+        grid.dof_cell(table.cells[c])->get_dof_indices(dofs);
+        grid.hanging_node_constraints.distribute_local_to_global(local,
+                                                                 dofs,
+                                                                 nodal_volume);
+      }
+    nodal_volume.compress(VectorOperation::add);
+    nodal_volume.update_ghost_values();
   }
 
   template <int dim>
@@ -316,13 +381,20 @@ namespace impm
 
     // 5: v = v* - dt / rho grad p at the nodes with mass (eq. 25).
     nodal_pressure_gradient(gradient);
+    // With solids the node's own density: v = v* - dt V_I / m_I grad p,
+    // so that the pressure's force on the nodes, -V_I grad p, is the same
+    // for the fluid and the solid (doc/solids_and_fsi.md).
     Vector      &v     = mpm.velocity_new;
     const double scale = dt / fluid.density;
     v.zero_out_ghost_values();
     for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
       if (const unsigned int k = mpm.active_dofs()[a];
           mpm.mass.local_element(k) > 0)
-        v.local_element(k) -= scale * gradient.local_element(k);
+        v.local_element(k) -=
+          (with_solids ?
+             dt * nodal_volume.local_element(k) / mpm.mass.local_element(k) :
+             scale) *
+          gradient.local_element(k);
     grid.local_velocity_constraints.distribute(v);
     v.update_ghost_values();
     const double dt_taken = shorten_step(dt);

@@ -297,7 +297,11 @@ namespace impm
         double b = -volume * laplacian[c];
         for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
           {
-            const double T = f->area / f->distance;
+            // T_f = k A_f / d_f, k = rho_fluid / rho at the face (1 without
+            // solids).
+            const double k = face_density_ratio(
+              table, *f, c, f->neighbor >= 0 && fluid[f->neighbor]);
+            const double T = k * (f->area / f->distance);
             if (f->neighbor < 0)
               {
                 if (air_behind(f->boundary_id)) // the surface on the face
@@ -313,7 +317,8 @@ namespace impm
                 // the fine p)^2 in the energy, T_C = A_C / d, so that linear
                 // pressures see no spurious tangential flux.
                 const unsigned int n_fine = f->group_end - f->group_begin;
-                const double       T_C    = f->area * n_fine / f->distance;
+                const double       T_C =
+                  k * (f->area * n_fine / f->distance);
                 const double       w      = 1. / n_fine;
                 if (f->relation == 2) // the coarse cell, once per face
                   {

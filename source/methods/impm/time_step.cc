@@ -72,6 +72,17 @@ namespace impm
       dt = dt_viscous, limit = TimeStepLimit::viscosity;
     if (dt_capillary < dt)
       dt = dt_capillary, limit = TimeStepLimit::capillary;
+    // A solid's deviatoric stress is explicit: its shear wave, with the
+    // modulus 2 mu (bounding the deviatoric longitudinal one, 2 mu (1 -
+    // 1/dim)), crosses a cell in h / (sqrt(dim) c) at most (doc/
+    // solids_and_fsi.md).
+    if (solid_shear_wave_speed_2 > 0)
+      {
+        const double dt_shear =
+          cfl * h_min / std::sqrt(dim * 2 * solid_shear_wave_speed_2);
+        if (dt_shear < dt)
+          dt = dt_shear, limit = TimeStepLimit::shear_wave;
+      }
     if (maximum > 0 && maximum < dt)
       dt = maximum, limit = TimeStepLimit::maximum;
     return dt;

@@ -185,6 +185,29 @@ namespace impm
     /// which sets the reference locations of the others (the sort).
     std::vector<particle_iterator> leaving;
 
+    /// The points whose volume became non-positive or non-finite.
+    struct InvertedVolumes
+    {
+      unsigned int          n     = 0;
+      types::particle_index first = 0;
+    };
+
+    /// Strain, stress and volume of one point with @p properties from the
+    /// velocity gradient @p L over @p dt, by the model of its body; an
+    /// inverted volume is counted in @p inverted. iMPM updates its solid
+    /// points with it (doc/solids_and_fsi.md).
+    void
+    update_point_stress(double                     *properties,
+                        const Tensor<2, dim>       &L,
+                        const double                dt,
+                        const types::particle_index id,
+                        InvertedVolumes            &inverted) const;
+
+    /// A RunFailure naming the first inverted point, if there is one on
+    /// any rank. Collective.
+    void
+    check_volumes(const InvertedVolumes &inverted, const double dt) const;
+
     /// Strain, stress and volume of the particles from @p grid_velocity
     /// (seed 2 eq. 27-28), with the shape functions of the step's start.
     void
@@ -296,13 +319,6 @@ namespace impm
     static constexpr unsigned int n_vertices =
       GeometryInfo<dim>::vertices_per_cell;
 
-    /// The points whose volume became non-positive or non-finite.
-    struct InvertedVolumes
-    {
-      unsigned int          n     = 0;
-      types::particle_index first = 0;
-    };
-
     /// Strain, stress and volume of one point from the velocity gradient.
     void
     update_particle_stress(double                     *props,
@@ -310,11 +326,6 @@ namespace impm
                            const double                dt,
                            const types::particle_index id,
                            InvertedVolumes            &inverted) const;
-
-    /// A RunFailure naming the first inverted point, if there is one on
-    /// any rank. Collective.
-    void
-    check_volumes(const InvertedVolumes &inverted, const double dt) const;
 
     /// 1 / extent per direction of cell @p c (a Cartesian box).
     std::array<double, dim>

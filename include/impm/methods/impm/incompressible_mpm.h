@@ -9,6 +9,7 @@
 #include <impm/methods/explicit/explicit_mpm.h>
 #include <impm/methods/impm/hourglass_damping.h>
 #include <impm/free_surface/level_set.h>
+#include <impm/materials/bodies.h>
 #include <impm/materials/newtonian_fluid.h>
 #include <impm/methods/impm/pressure_poisson_problem.h>
 
@@ -26,6 +27,7 @@ namespace impm
     advection, ///< a point moves CFL cells at most
     viscosity, ///< the explicit viscous limit
     capillary, ///< the capillary limit of surface tension
+    shear_wave, ///< the shear wave of a solid body
     maximum,   ///< Time stepping/Maximum time step
     fixed      ///< Time stepping/Fixed time step
   };
@@ -73,11 +75,12 @@ namespace impm
     parse_parameters(ParameterHandler &prm);
 
     /// The cell table and level set belong to the caller, which also uses
-    /// them for output.
+    /// them for output. Body 0 of @p bodies is the fluid, the others are
+    /// solids in it (doc/solids_and_fsi.md).
     IncompressibleMPM(const BackgroundGrid<dim> &grid,
                       MaterialPoints<dim>       &points,
                       ExplicitMPM<dim>          &mpm,
-                      const NewtonianFluid<dim> &fluid,
+                      const Bodies<dim>         &bodies,
                       const Tensor<1, dim>      &body_force,
                       CellTable<dim>            &table,
                       LevelSet<dim>             &level_set);
@@ -231,6 +234,21 @@ namespace impm
     MaterialPoints<dim>       &points;
     ExplicitMPM<dim>          &mpm;
     const NewtonianFluid<dim> &fluid;
+    /// Solid bodies in the fluid (bodies after body 0): their points carry
+    /// the deviatoric stress of their model, the projection makes them
+    /// incompressible with the fluid, and the Poisson problem takes the
+    /// density of each cell (doc/solids_and_fsi.md).
+    const bool with_solids;
+    /// The largest mu / rho_0 of the solids: their shear wave's c^2.
+    double solid_shear_wave_speed_2 = 0;
+    /// k = rho_fluid / rho of the cells (PressurePoissonProblem::
+    /// density_ratio) from the points' mass and volume, and the nodal
+    /// volume V_I = sum_p N_Ip V_p.
+    void
+    update_density_ratio();
+    /// With solids: V_I, each component alike; the correction is then
+    /// v = v* - dt V_I / m_I grad p (the nodal density m_I / V_I).
+    Vector nodal_volume;
     /// The body force per unit mass, updated before each step (BodyForce).
     const Tensor<1, dim>      &body_force;
 

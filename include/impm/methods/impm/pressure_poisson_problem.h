@@ -151,6 +151,41 @@ namespace impm
     std::array<BoundaryType, 2 * dim + 1> boundary_types;
     std::vector<double>               pressure;
 
+    /**
+     * Solids in the fluid (doc/solids_and_fsi.md): per cell of the table
+     * (owned and ghost), k = rho_fluid / rho_cell, rho_cell the density of
+     * the cell's points (sum m / sum V; 1 where it has none). The problem
+     * is then the variable-density projection div (k grad p) = (rho_fluid /
+     * dt) div v*: each face's T_f is multiplied by its k
+     * (face_density_ratio()), and so is its pressure difference in the nodal
+     * gradient. Empty for a fluid alone (k = 1).
+     */
+    std::vector<double> density_ratio;
+
+    /// k of @p face of fluid cell @p cell: the mean of the two cells' k
+    /// (of the coarse cell and the mean of the fine ones at a hanging face
+    /// with fluid on both sides); the fluid cell's own k where the other
+    /// side is air (the ghost fluid's) or the boundary.
+    double
+    face_density_ratio(const CellTable<dim>                &table,
+                       const typename CellTable<dim>::Face &face,
+                       const unsigned int                   cell,
+                       const bool neighbor_is_fluid) const
+    {
+      if (density_ratio.empty())
+        return 1;
+      const double k = density_ratio[cell];
+      if (face.neighbor < 0 || !neighbor_is_fluid)
+        return k;
+      if (!hanging_face_is_fluid(table, face, cell))
+        return 0.5 * (k + density_ratio[face.neighbor]);
+      const double coarse = density_ratio[face.relation == 2 ? cell : face.neighbor];
+      double       fine   = 0;
+      for (unsigned int g = face.group_begin; g < face.group_end; ++g)
+        fine += density_ratio[table.group_cells[g]];
+      return 0.5 * (coarse + fine / (face.group_end - face.group_begin));
+    }
+
     double       relative_tolerance    = 1e-8;
     unsigned int maximum_iterations    = 1000;
     bool         use_amg               = true;
