@@ -34,6 +34,8 @@ namespace impm
           return "maximum time step";
         case TimeStepLimit::fixed:
           return "fixed time step";
+        case TimeStepLimit::n_limits:
+          break;
       }
     return "";
   }

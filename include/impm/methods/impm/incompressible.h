@@ -102,7 +102,9 @@ namespace impm
     private:
       IncompressibleMPM<dim> impm;
       /// Steps limited by each TimeStepLimit.
-      std::array<unsigned long long, 5> limit_counts{};
+      std::array<unsigned long long,
+                 static_cast<unsigned int>(TimeStepLimit::n_limits)>
+        limit_counts{};
     };
   } // namespace Methods
 } // namespace impm

@@ -26,10 +26,12 @@ namespace impm
   {
     advection, ///< a point moves CFL cells at most
     viscosity, ///< the explicit viscous limit
-    capillary, ///< the capillary limit of surface tension
-    shear_wave, ///< the shear wave of a solid body
-    maximum,   ///< Time stepping/Maximum time step
-    fixed      ///< Time stepping/Fixed time step
+    capillary,  ///< the capillary limit of surface tension
+    maximum,    ///< Time stepping/Maximum time step
+    fixed,      ///< Time stepping/Fixed time step
+    shear_wave, ///< the shear wave of a solid body (last: checkpoints
+                ///< store the counts in this order)
+    n_limits
   };
 
   std::string
