@@ -127,7 +127,10 @@ namespace impm
     using Props             = ParticleProperties<dim>;
     using particle_iterator = typename ExplicitMPM<dim>::particle_iterator;
     const bool   viscous    = fluid.viscosity > 0;
-    const double chi        = pic_fraction;
+    // The blend per unit time of the fluid's own step (fluid_time_step).
+    const double chi        = fluid_time_step > dt ?
+                                pic_fraction * dt / fluid_time_step :
+                                pic_fraction;
     typename ExplicitMPM<dim>::InvertedVolumes inverted;
 
     double largest_increment = 0; // |sum N (v^{n+1} - v^n)|^2

@@ -78,6 +78,7 @@ namespace impm
     // solids_and_fsi.md).
     if (solid_shear_wave_speed_2 > 0)
       {
+        fluid_time_step = dt;
         const double dt_shear =
           cfl * h_min / std::sqrt(dim * 2 * solid_shear_wave_speed_2);
         if (dt_shear < dt)

@@ -243,6 +243,13 @@ namespace impm
     const bool with_solids;
     /// The largest mu / rho_0 of the solids: their shear wave's c^2.
     double solid_shear_wave_speed_2 = 0;
+    /// With solids: the last stable_time_step()'s step without the shear
+    /// wave's limit (0 with a fixed step). Where the shear wave sets a
+    /// shorter step, the PIC fraction is scaled by dt / fluid_time_step:
+    /// the blend smooths the velocity by a share chi per step, a viscosity
+    /// of about chi h^2 / dt, and at the solid's step it made the water
+    /// ten times more viscous (doc/solids_and_fsi.md).
+    mutable double fluid_time_step = 0;
     /// k = rho_fluid / rho of the cells (PressurePoissonProblem::
     /// density_ratio) from the points' mass and volume, and the nodal
     /// volume V_I = sum_p N_Ip V_p.
