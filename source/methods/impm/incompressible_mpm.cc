@@ -257,7 +257,8 @@ namespace impm
     for (const unsigned int c : mpm.occupied_cells())
       {
         double mass = 0, volume = 0;
-        for (const auto &point : points.handler.particles_in_cell(table.cells[c]))
+        for (const auto &point :
+             points.handler.particles_in_cell(table.cells[c]))
           {
             mass += point.get_properties()[Props::mass];
             volume += point.get_properties()[Props::volume];

@@ -247,8 +247,8 @@ namespace impm
     /// wave's limit (0 with a fixed step). Where the shear wave sets a
     /// shorter step, the PIC fraction is scaled by dt / fluid_time_step:
     /// the blend smooths the velocity by a share chi per step, a viscosity
-    /// of about chi h^2 / dt, and at the solid's step it made the water
-    /// ten times more viscous (doc/solids_and_fsi.md).
+    /// of about chi h^2 / dt, which the solid's shorter step would raise
+    /// many times (doc/solids_and_fsi.md).
     mutable double fluid_time_step = 0;
     /// k = rho_fluid / rho of the cells (PressurePoissonProblem::
     /// density_ratio) from the points' mass and volume, and the nodal

@@ -157,8 +157,8 @@ namespace impm
      * the cell's points (sum m / sum V; 1 where it has none). The problem
      * is then the variable-density projection div (k grad p) = (rho_fluid /
      * dt) div v*: each face's T_f is multiplied by its k
-     * (face_density_ratio()), and so is its pressure difference in the nodal
-     * gradient. Empty for a fluid alone (k = 1).
+     * (face_density_ratio()); iMPM's correction takes the nodal density
+     * instead. Empty for a fluid alone (k = 1).
      */
     std::vector<double> density_ratio;
 
@@ -179,7 +179,8 @@ namespace impm
         return k;
       if (!hanging_face_is_fluid(table, face, cell))
         return 0.5 * (k + density_ratio[face.neighbor]);
-      const double coarse = density_ratio[face.relation == 2 ? cell : face.neighbor];
+      const double coarse =
+        density_ratio[face.relation == 2 ? cell : face.neighbor];
       double       fine   = 0;
       for (unsigned int g = face.group_begin; g < face.group_end; ++g)
         fine += density_ratio[table.group_cells[g]];
