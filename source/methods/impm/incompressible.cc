@@ -34,32 +34,32 @@ namespace impm
           std::to_string(scene.grid.static_refinement_levels) + ".");
       if (scene.bodies.size() > 1)
         {
+          // What iMPM's solids cannot be combined with (exit 1).
+          const auto refuse = [&](const std::string &setting,
+                                  const std::string &why) {
+            throw InputError(setting +
+                             " is not allowed with solid bodies in Method = "
+                             "iMPM (Bodies/Number of bodies = " +
+                             std::to_string(scene.bodies.size()) + "): " + why);
+          };
           // The surface of the solids is the level set's too: the advected
           // one and surface tension would treat it as the water's.
           if (impm.advected_surface)
-            throw InputError(
-              "Incompressible/Free surface = advected level set is not "
-              "allowed with solid bodies (Bodies/Number of bodies = " +
-              std::to_string(scene.bodies.size()) +
-              "): the level set is the surface of all the material; use "
-              "Free surface = particles.");
+            refuse("Incompressible/Free surface = advected level set",
+                   "the level set is the surface of all the material; use "
+                   "Free surface = particles.");
           if (prm.get(std::vector<std::string>{"Material points"},
                       "Interpolation") == "GIMP")
-            throw InputError(
-              "Material points/Interpolation = GIMP is not allowed with "
-              "solid bodies in Method = iMPM (Bodies/Number of bodies = " +
-              std::to_string(scene.bodies.size()) +
-              "): the solids' nodal density is built with the standard "
-              "functions; use Interpolation = MPM.");
+            refuse("Material points/Interpolation = GIMP",
+                   "the solids' nodal density is built with the standard "
+                   "functions; use Interpolation = MPM.");
           const auto &fluid =
             dynamic_cast<const NewtonianFluid<dim> &>(scene.bodies[0]);
           if (fluid.surface_tension > 0)
-            throw InputError(
-              "Bodies/Body 0/Material/Surface tension coefficient = " +
-              number_text(fluid.surface_tension) +
-              " is not allowed with solid bodies (Bodies/Number of bodies = " +
-              std::to_string(scene.bodies.size()) +
-              "): the level set's surface is that of the solids too; use 0.");
+            refuse("Bodies/Body 0/Material/Surface tension coefficient = " +
+                     number_text(fluid.surface_tension),
+                   "the level set's surface is that of the solids too; use "
+                   "0.");
         }
       if (impm.advected_surface && scene.adaptive.enabled)
         throw InputError(
