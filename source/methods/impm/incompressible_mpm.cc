@@ -253,7 +253,16 @@ namespace impm
     // holds both (doc/solids_and_fsi.md).
     using Props = ParticleProperties<dim>;
     auto &k     = pressure_problem.density_ratio;
-    k.assign(table.n_cells(), 1.);
+    if (k.size() != table.n_cells() ||
+        density_ratio_generation != table.generation)
+      {
+        k.assign(table.n_cells(), 1.);
+        density_ratio_generation = table.generation;
+      }
+    else // the ghosts are overwritten by the exchange below
+      for (const unsigned int c : density_ratio_cells)
+        k[c] = 1;
+    density_ratio_cells.clear();
     for (const unsigned int c : mpm.occupied_cells())
       {
         double mass = 0, volume = 0;
@@ -264,7 +273,10 @@ namespace impm
             volume += point.get_properties()[Props::volume];
           }
         if (mass > 0 && volume > 0)
-          k[c] = fluid.density * volume / mass;
+          {
+            k[c] = fluid.density * volume / mass;
+            density_ratio_cells.push_back(c);
+          }
       }
     table.exchange_to_ghosts(k);
 

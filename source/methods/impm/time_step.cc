@@ -23,7 +23,7 @@ namespace impm
   double
   IncompressibleMPM<dim>::stable_time_step(const double   cfl,
                                            const double   maximum,
-                                           TimeStepLimit &limit) const
+                                           TimeStepLimit &limit)
   {
     using Props = ParticleProperties<dim>;
     // The acceleration: |g|, or the last step's largest, whichever is more
@@ -159,7 +159,7 @@ namespace impm
   // The class is instantiated in incompressible_mpm.cc; these are its
   // members defined here.
 #define IMPM_INSTANTIATE(dim) \
-  template double IncompressibleMPM<dim>::stable_time_step(const double, const double, TimeStepLimit &) const; \
+  template double IncompressibleMPM<dim>::stable_time_step(const double, const double, TimeStepLimit &); \
   template double IncompressibleMPM<dim>::shorten_step(const double);
   IMPM_INSTANTIATE(1)
   IMPM_INSTANTIATE(2)

@@ -128,7 +128,7 @@ namespace impm
     double
     stable_time_step(const double   cfl,
                      const double   maximum,
-                     TimeStepLimit &limit) const;
+                     TimeStepLimit &limit);
 
     /// The nodal pressure gradient of eq. 44-51 from `pressure_problem`'s
     /// pressure and the level set into @p gradient (ghosted, one entry per
@@ -249,12 +249,17 @@ namespace impm
     /// the blend smooths the velocity by a share chi per step, a viscosity
     /// of about chi h^2 / dt, which the solid's shorter step would raise
     /// many times (doc/solids_and_fsi.md).
-    mutable double fluid_time_step = 0;
+    double fluid_time_step = 0;
     /// k = rho_fluid / rho of the cells (PressurePoissonProblem::
     /// density_ratio) from the points' mass and volume, and the nodal
     /// volume V_I = sum_p N_Ip V_p.
     void
     update_density_ratio();
+    /// The owned cells whose k update_density_ratio() set (reset to 1 at
+    /// the next call: no pass over all cells per step), for the table of
+    /// density_ratio_generation.
+    std::vector<unsigned int> density_ratio_cells;
+    unsigned int              density_ratio_generation = ~0u;
     /// With solids: V_I, each component alike; the correction is then
     /// v = v* - dt V_I / m_I grad p (the nodal density m_I / V_I).
     Vector nodal_volume;
