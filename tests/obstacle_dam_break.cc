@@ -14,7 +14,9 @@
 // -2: coarse air and deep water) with a free-slip obstacle, with the same
 // checks and: no cell of the obstacle, and no box cell touching it, is
 // coarser than Cell size (the staircase stays the Cell size's). Run on 1
-// and 2 ranks with the same expected output.
+// and 2 ranks with the same expected output (the front, which the ranks
+// share to the pressure solve's tolerance, 1e-5 after the run-over, with 4
+// digits).
 #include <deal.II/base/mpi.h>
 
 #include <impm/grid/background_grid.h>
@@ -110,7 +112,7 @@ end
           deallog << "  mass at the start " << rows.front()[i]
                   << ", at the end " << rows.back()[i] << std::endl;
         if (columns[i] == "front_position")
-          deallog << "  front " << std::setprecision(6) << rows.back()[i]
+          deallog << "  front " << std::setprecision(4) << rows.back()[i]
                   << std::endl;
         if (columns[i] == "obstacle_force_x")
           deallog << "  force on the obstacle along x "

@@ -15,6 +15,19 @@ namespace impm
     /// the distance; deeper fluid cells have phi = -depth_limit finest
     /// edges (doc/incompressible_mpm.md, "The level set").
     constexpr double depth_limit = 6;
+    /// The layers of vertex neighbours of the cells with points that make
+    /// the region (LevelSet::update_region), and the height above the
+    /// surface, in finest cell edges, to which phi is the distance: phi =
+    /// air_limit finest edges above it and outside the region. A cell
+    /// outside the region is n_layers cells from every cell with points, so
+    /// at least n_layers finest edges from any point's domain (half-length
+    /// at most half a cell): phi = min(distance, air_limit) holds there
+    /// too, and phi grows with the distance up to its cap, with no rim at
+    /// the region's edge. The cap lies beyond what the curvature's fit reads
+    /// in the air (2.4 edges in 2D, 2.7 in 3D): a fourth layer and a cap of
+    /// 4 edges gave the static and the cubic drop to the last bit.
+    constexpr unsigned char n_layers  = 3;
+    constexpr double        air_limit = n_layers;
 
     /// Euclidean distance from @p x to the box of half-length @p l at @p c.
     template <int dim>
@@ -129,7 +142,7 @@ namespace impm
     for (const unsigned int k : table.ghost_cells)
       if (std::isfinite(d[k]))
         near.push_back(k);
-    // Two more layers of vertex neighbours. A rank knows every neighbour of
+    // More layers of vertex neighbours. A rank knows every neighbour of
     // its own cells, so it numbers their layers right; the owners' numbers
     // then go to the ghosts before the next layer, and the region is the
     // same on any number of ranks.
@@ -145,7 +158,7 @@ namespace impm
       add(k, 1);
     const bool parallel =
       Utilities::MPI::n_mpi_processes(table.communicator) > 1;
-    for (unsigned char l = 2; l <= 3; ++l)
+    for (unsigned char l = 2; l <= n_layers; ++l)
       {
         const std::size_t previous = region.size();
         for (std::size_t i = 0; i < previous; ++i)
@@ -260,7 +273,7 @@ namespace impm
       {
         const auto reset = [&](const unsigned int k) {
           u[k]    = infinity;
-          phi[k]  = 4 * r_min;
+          phi[k]  = air_limit * 2 * r_min;
           type[k] = CellType::air;
         };
         for (const unsigned int k : region)
@@ -286,6 +299,26 @@ namespace impm
         r_generation = table.generation;
       }
     const double r = r_min;
+    const double cap = air_limit * 2 * r; // phi's cap in the air
+
+    // The first layer's d is the distance to the points of the cell's
+    // vertex neighbours only, an upper bound of the distance to all points
+    // (exact where the nearest point is among them). The triangle
+    // inequality d_k <= d_j + |x_k - x_j| over the faces lowers the cells
+    // whose nearest point lies further out (at a sparse front: a jump of
+    // 1.1 edges across a face), and never below the distance.
+    for (const unsigned int k : owned_region)
+      if (std::isfinite(d[k]))
+        candidate[k] = 1;
+    n_distance_updates +=
+      solve_to_fixed_point(table, d, [&](const unsigned int k) {
+        double v = infinity;
+        for (auto face = table.faces_begin(k); face != table.faces_end(k);
+             ++face)
+          if (face->neighbor >= 0)
+            v = std::min(v, d[face->neighbor] + face->distance);
+        return v;
+      });
 
     // The rest of the region: d from the eikonal |grad d| = 1, swept
     // outwards from the cells with d.
@@ -322,7 +355,7 @@ namespace impm
     if (fresh)
       {
         u.assign(n, infinity);
-        phi.assign(n, 4 * r);
+        phi.assign(n, cap);
         type.assign(n, CellType::air);
         fill_generation = table.generation;
       }
@@ -347,12 +380,15 @@ namespace impm
       });
 
     // 3. phi = psi + r; cells the band did not reach lie at least
-    //    depth_limit deep (phi = r - u_max). The
+    //    depth_limit deep (phi = r - u_max), and the air is capped at
+    //    air_limit, the value outside the region (uncapped, with three
+    //    layers and 2 edges outside, the third layer reached 4-5 edges: a
+    //    rim that the contours between the two values drew). The
     //    ghost cells too (d and u are their owners'), so that every rank
     //    sees its ghosts as their owners do.
     const auto set_phi = [&](const unsigned int k) {
       if (d[k] >= r)
-        phi[k] = std::isfinite(d[k]) ? d[k] : 4 * r;
+        phi[k] = std::min(d[k], cap); // d = inf -> cap
       else
         phi[k] = std::isfinite(u[k]) ? r - u[k] : r - u_max;
       type[k] = phi[k] < 0 ? CellType::fluid : CellType::air;

@@ -68,7 +68,7 @@ namespace impm
      * phi compute() sets from the points, and the neighbours the surface
      * terms read. Fluid cells lie in the first layer, the air cells next to
      * them in the second, the stencils of the curvature and of the
-     * velocity extrapolation in the third. Outside, phi = 2 times the
+     * velocity extrapolation in the third. Outside, phi = 3 times the
      * finest cell edge and the type is air, and the per-step loops of iMPM
      * visit these cells only (doc/performance.md: empty space costs nothing).
      */

@@ -178,10 +178,13 @@ namespace impm
               }
             depth += u_n * dt;
             // One point per slab of depth s that entered, at the slab's
-            // centre (where the regular seeding puts a cell's points).
-            while (depth >= spacing)
+            // centre (where the regular seeding puts a cell's points). A
+            // slab in to round-off counts: the depth is a sum of u dt, and
+            // whether the slab that ends on the face at End time entered
+            // must not depend on the step sizes' last bits.
+            while (depth >= spacing * (1 - 1e-9))
               {
-                depth -= spacing;
+                depth = std::max(0., depth - spacing);
                 Point<dim> at = x;
                 at[normal] += sign * (depth + 0.5 * spacing);
                 points.push_back({at, i, k});
