@@ -35,8 +35,12 @@ namespace impm
       return;
     // Both vectors are zero between calls: the entries this call adds to
     // are reset where they are used.
-    if (correction.size() != velocity.size() ||
-        !correction.partitioners_are_compatible(*velocity.get_partitioner()))
+    // The same partitioner object, not a compatible one: compatibility is
+    // this rank's view only, and after a repartition that left this rank's
+    // dofs as they were, the kept vectors' ghost exchange still followed
+    // the old partition of the others (a hang at 16 ranks, doc/
+    // adaptivity_and_parallel.md). A new partitioner is made on all ranks.
+    if (correction.get_partitioner() != velocity.get_partitioner())
       {
         correction.reinit(velocity);
         count.reinit(velocity);
