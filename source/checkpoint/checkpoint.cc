@@ -29,8 +29,9 @@ namespace impm
   namespace
   {
     // 3: with manifest.txt (the sizes and checksums of the files); 4: the
-    // cell fields by deal.II's CellDataTransfer.
-    const char *const format_tag = "impm-checkpoint 4";
+    // cell fields by deal.II's CellDataTransfer; 5: impm's own HDF5 frames
+    // (output/hdf5_frames instead of deal.II's XDMF entries).
+    const char *const format_tag = "impm-checkpoint 5";
 
     /// The names of the checkpoint folders, newest first.
     const char *const folders[] = {"checkpoint", "checkpoint.prev"};

@@ -1,5 +1,4 @@
 // The HDF5 frames and their XDMF record (doc/output.md).
-#include <deal.II/base/data_out_base.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/utilities.h>
 
@@ -7,8 +6,10 @@
 #include <impm/core/file_tools.h>
 #include <impm/postprocess/hdf5_writer.h>
 
+#include <hdf5.h>
+
+#include <algorithm>
 #include <cstdio>
-#include <filesystem>
 #include <iomanip>
 #include <sstream>
 
@@ -16,101 +17,216 @@ namespace impm
 {
   namespace HDF5
   {
-    template <int patch_dim, int spacedim>
-    XDMFEntry
-    write_frame(const DataOutInterface<patch_dim, spacedim> &writer,
-                const std::string                           &directory,
-                const std::string                           &base,
-                const double                                 time,
-                MPI_Comm                                     comm)
+    namespace
     {
-      // Duplicate vertices are kept: DataOut writes cell fields as the
-      // values at each cell's own vertices, and merging the vertices of
-      // neighbouring cells would keep only one cell's value there. This
-      // also makes the sizes independent of the partition.
-      DataOutBase::DataOutFilter filter(
-        DataOutBase::DataOutFilterFlags(/*filter_duplicate_vertices*/ false,
-                                        /*xdmf_hdf5_output*/ true));
-      writer.write_filtered_data(filter);
+      /// The innermost message of HDF5's error stack (its own printing is
+      /// off: the run's message comes first, doc/output.md).
+      std::string
+      hdf5_reason()
+      {
+        std::string reason;
+        H5Ewalk2(
+          H5E_DEFAULT,
+          H5E_WALK_DOWNWARD,
+          [](unsigned int, const H5E_error2_t *error, void *data) -> herr_t {
+            auto &text = *static_cast<std::string *>(data);
+            if (text.empty() && error->desc != nullptr)
+              text = error->desc;
+            return 0;
+          },
+          &reason);
+        return reason.empty() ? "unknown HDF5 error" : reason;
+      }
 
-      // deal.II 9.4 hands HDF5 a null buffer on a rank without nodes, where
-      // H5Dwrite fails on that rank alone and the others wait forever in
-      // the collective calls; so only the ranks with nodes write.
-      const bool         has_nodes = filter.n_nodes() > 0;
-      const unsigned int rank      = Utilities::MPI::this_mpi_process(comm);
-      if (Utilities::MPI::sum(has_nodes ? 1U : 0U, comm) == 0)
-        return XDMFEntry();
-      MPI_Comm writers = MPI_COMM_NULL;
-      MPI_Comm_split(comm, has_nodes ? 0 : MPI_UNDEFINED, rank, &writers);
+      /// One dataset of @p global_rows x @p columns, this rank's rows from
+      /// @p first_row on (collective: every rank calls it, with or without
+      /// rows). Deflate at level 1 after the byte shuffle: the floats'
+      /// exponents and the rising node numbers compress several times.
+      template <typename T>
+      void
+      write_dataset(const hid_t           file,
+                    const std::string    &name,
+                    const std::uint64_t   global_rows,
+                    const unsigned int    columns,
+                    const std::uint64_t   first_row,
+                    const std::vector<T> &data)
+      {
+        const hid_t memory_type =
+          std::is_same_v<T, float> ? H5T_NATIVE_FLOAT : H5T_NATIVE_INT64;
+        const hid_t file_type =
+          std::is_same_v<T, float> ? H5T_IEEE_F32LE : H5T_STD_I64LE;
+        const hsize_t dims[2] = {global_rows, columns};
+        const hsize_t local_rows = data.size() / columns;
+        // Chunks of about 1 MB of values, never more rows than the dataset.
+        const hsize_t chunk[2] = {
+          std::max<hsize_t>(1,
+                            std::min<hsize_t>(global_rows,
+                                              (1u << 18) / columns)),
+          columns};
+        const hid_t space    = H5Screate_simple(2, dims, nullptr);
+        const hid_t creation = H5Pcreate(H5P_DATASET_CREATE);
+        H5Pset_chunk(creation, 2, chunk);
+        H5Pset_shuffle(creation);
+        H5Pset_deflate(creation, 1);
+        const hid_t dataset = H5Dcreate2(file,
+                                         name.c_str(),
+                                         file_type,
+                                         space,
+                                         H5P_DEFAULT,
+                                         creation,
+                                         H5P_DEFAULT);
+        H5Pclose(creation);
+        if (dataset < 0)
+          {
+            H5Sclose(space);
+            throw OutputError("HDF5 could not create the dataset " + name +
+                              ": " + hdf5_reason());
+          }
+        const hsize_t start[2] = {first_row, 0};
+        const hsize_t count[2] = {local_rows, columns};
+        const hid_t   memory   = H5Screate_simple(2, count, nullptr);
+        if (local_rows > 0)
+          H5Sselect_hyperslab(
+            space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+        else
+          {
+            H5Sselect_none(space);
+            H5Sselect_none(memory);
+          }
+        // Filtered datasets are written collectively by parallel HDF5.
+        const hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
+        H5Pset_dxpl_mpio(transfer, H5FD_MPIO_COLLECTIVE);
+        const T      none   = T();
+        const herr_t status = H5Dwrite(dataset,
+                                       memory_type,
+                                       memory,
+                                       space,
+                                       transfer,
+                                       local_rows > 0 ? data.data() : &none);
+        H5Pclose(transfer);
+        H5Sclose(memory);
+        H5Sclose(space);
+        H5Dclose(dataset);
+        if (status < 0)
+          throw OutputError("HDF5 could not write the dataset " + name + ": " +
+                            hdf5_reason());
+      }
 
-      const std::string name      = base + ".h5";
-      const std::string path      = directory + "/" + name;
+      /// XDMF's (VTK's) vertex order from deal.II's lexicographic one.
+      std::vector<unsigned int>
+      xdmf_vertex_order(const unsigned int nodes_per_cell)
+      {
+        if (nodes_per_cell == 4)
+          return {0, 1, 3, 2};
+        if (nodes_per_cell == 8)
+          return {0, 1, 3, 2, 4, 5, 7, 6};
+        std::vector<unsigned int> order(nodes_per_cell);
+        for (unsigned int v = 0; v < nodes_per_cell; ++v)
+          order[v] = v;
+        return order;
+      }
+    } // namespace
+
+    template <int dim>
+    Frame
+    write_frame(const Piece       &piece,
+                const std::string &directory,
+                const std::string &base,
+                const double       time,
+                MPI_Comm           comm)
+    {
+      const unsigned int  per_cell = piece.nodes_per_cell;
+      const std::uint64_t n_nodes  = piece.location.size() / 3;
+      const std::uint64_t n_cells  = piece.cell_vertices.size() / per_cell;
+      // This rank's first node and cell, and the totals.
+      std::uint64_t local[2] = {n_nodes, n_cells}, first[2] = {0, 0};
+      MPI_Exscan(local, first, 2, MPI_UINT64_T, MPI_SUM, comm);
+      if (Utilities::MPI::this_mpi_process(comm) == 0)
+        first[0] = first[1] = 0; // MPI_Exscan leaves rank 0's undefined
+      Frame frame;
+      frame.time           = time;
+      frame.file           = base + ".h5";
+      frame.n_nodes        = Utilities::MPI::sum(n_nodes, comm);
+      frame.n_cells        = Utilities::MPI::sum(n_cells, comm);
+      frame.nodes_per_cell = per_cell;
+      frame.dim            = dim;
+      if (frame.n_cells == 0)
+        return frame;
+
+      std::vector<float> nodes(dim * n_nodes);
+      for (std::uint64_t i = 0; i < n_nodes; ++i)
+        for (unsigned int d = 0; d < dim; ++d)
+          nodes[dim * i + d] = piece.location[3 * i + d];
+      const auto                order = xdmf_vertex_order(per_cell);
+      std::vector<std::int64_t> cells(piece.cell_vertices.size());
+      for (std::uint64_t c = 0; c < n_cells; ++c)
+        for (unsigned int v = 0; v < per_cell; ++v)
+          cells[per_cell * c + v] =
+            first[0] + piece.cell_vertices[per_cell * c + order[v]];
+      for (const auto &[fields, on_cells] :
+           {std::make_pair(&piece.node_fields, false),
+            std::make_pair(&piece.cell_fields, true)})
+        for (const VTU::Field &field : *fields)
+          frame.attributes.push_back(
+            {field.name, field.n_components, on_cells, false});
+      if (piece.with_ids)
+        frame.attributes.push_back({"id", 1, false, true});
+
+      const std::string path      = directory + "/" + frame.file;
       const std::string temporary = path + ".tmp";
-      try
-        {
-          collective_write(comm, [&]() {
-            if (!has_nodes)
-              return;
-            try
-              {
-                writer.write_hdf5_parallel(filter, temporary, writers);
-              }
-            catch (const ExceptionBase &e)
-              {
-                // deal.II's AssertThrow on an HDF5 status (HDF5 has printed
-                // its error stack to stderr). The first sentence says what
-                // failed; the rest of ExcIO's text is generic advice.
-                std::ostringstream info;
-                e.print_info(info);
-                std::string reason = Utilities::trim(info.str());
-                reason = reason.substr(0, reason.find_first_of(".\n"));
-                throw OutputError("HDF5 could not write " + temporary + ": " +
-                                  reason);
-              }
-          });
-        }
-      catch (...)
-        {
-          if (writers != MPI_COMM_NULL)
-            MPI_Comm_free(&writers);
-          throw;
-        }
-      if (writers != MPI_COMM_NULL)
-        MPI_Comm_free(&writers);
-
       collective_write(comm, [&]() {
-        if (rank == 0 && std::rename(temporary.c_str(), path.c_str()) != 0)
+        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+        const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+        H5Pset_fapl_mpio(access, comm, MPI_INFO_NULL);
+        const hid_t file =
+          H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+        H5Pclose(access);
+        if (file < 0)
+          throw OutputError("HDF5 could not create " + temporary + ": " +
+                            hdf5_reason());
+        try
+          {
+            write_dataset(file, "nodes", frame.n_nodes, dim, first[0], nodes);
+            write_dataset(
+              file, "cells", frame.n_cells, per_cell, first[1], cells);
+            for (const VTU::Field &field : piece.node_fields)
+              write_dataset(file,
+                            field.name,
+                            frame.n_nodes,
+                            field.n_components,
+                            first[0],
+                            field.values);
+            for (const VTU::Field &field : piece.cell_fields)
+              write_dataset(file,
+                            field.name,
+                            frame.n_cells,
+                            field.n_components,
+                            first[1],
+                            field.values);
+            if (piece.with_ids)
+              write_dataset(file, "id", frame.n_nodes, 1, first[0], piece.ids);
+          }
+        catch (...)
+          {
+            H5Fclose(file);
+            throw;
+          }
+        if (H5Fclose(file) < 0)
+          throw OutputError("HDF5 could not close " + temporary + ": " +
+                            hdf5_reason());
+      });
+      collective_write(comm, [&]() {
+        if (Utilities::MPI::this_mpi_process(comm) == 0 &&
+            std::rename(temporary.c_str(), path.c_str()) != 0)
           throw OutputError("cannot rename " + temporary + " to " + path);
       });
-
-      // The entry that DataOutInterface::create_xdmf_entry would make, but
-      // that one takes the field names from rank 0's own patches and its
-      // cell count is wrong on a rank without patches. The XDMF file refers
-      // to the final name, relative to its own folder.
-      const std::uint64_t n_nodes =
-        Utilities::MPI::sum<std::uint64_t>(filter.n_nodes(), comm);
-      const std::uint64_t n_cells =
-        Utilities::MPI::sum<std::uint64_t>(has_nodes ? filter.n_cells() : 0,
-                                           comm);
-      std::vector<std::pair<std::string, unsigned int>> fields;
-      for (unsigned int i = 0; has_nodes && i < filter.n_data_sets(); ++i)
-        fields.emplace_back(filter.get_data_set_name(i),
-                            filter.get_data_set_dim(i));
-      const unsigned int n_ranks = Utilities::MPI::n_mpi_processes(comm);
-      const unsigned int first_rank =
-        Utilities::MPI::min(has_nodes ? rank : n_ranks, comm);
-      fields = Utilities::MPI::broadcast(comm, fields, first_rank);
-      XDMFEntry entry(name, name, time, n_nodes, n_cells, patch_dim, spacedim);
-      for (const auto &[field, components] : fields)
-        entry.add_attribute(field, components);
-      return entry;
+      return frame;
     }
 
     void
-    write_xdmf_record(const std::string                               &path,
-                      const std::vector<std::pair<double, XDMFEntry>> &entries,
-                      const ReferenceCell                             &cell,
-                      MPI_Comm                                         comm)
+    write_xdmf_record(const std::string        &path,
+                      const std::vector<Frame> &frames,
+                      MPI_Comm                  comm)
     {
       collective_write(comm, [&]() {
         if (Utilities::MPI::this_mpi_process(comm) != 0)
@@ -122,24 +238,63 @@ namespace impm
               << "  <Domain>\n"
               << "    <Grid Name=\"CellTime\" GridType=\"Collection\" "
                  "CollectionType=\"Temporal\">\n";
-          for (const auto &[time, entry] : entries)
+          const auto data_item = [&](const std::string  &file,
+                                     const std::string  &dataset,
+                                     const std::uint64_t rows,
+                                     const unsigned int  columns,
+                                     const bool          integer) {
+            out << "          <DataItem Dimensions=\"" << rows << " "
+                << columns << "\" NumberType=\""
+                << (integer ? "Int\" Precision=\"8\"" :
+                              "Float\" Precision=\"4\"")
+                << " Format=\"HDF\">\n"
+                << "            " << file << ":/" << dataset << "\n"
+                << "          </DataItem>\n";
+          };
+          for (const Frame &frame : frames)
             {
-              // XDMFEntry prints the time with 6 digits, which would merge
-              // frames of a long run with a short output interval; this
-              // writes it with the 12 of statistics.csv.
-              std::string       content = entry.get_xdmf_content(3, cell);
-              const std::string tag     = "<Time Value=\"";
-              const auto        begin   = content.find(tag);
-              if (begin != std::string::npos)
+              if (frame.n_cells == 0)
+                continue;
+              // The time with the 12 digits of statistics.csv, so that the
+              // frames of a short output interval stay apart.
+              std::ostringstream time;
+              time << std::setprecision(12) << frame.time;
+              out << "      <Grid Name=\"mesh\" GridType=\"Uniform\">\n"
+                  << "        <Time Value=\"" << time.str() << "\"/>\n"
+                  << "        <Geometry GeometryType=\""
+                  << (frame.dim == 3 ? "XYZ" : "XY") << "\">\n";
+              data_item(frame.file, "nodes", frame.n_nodes, frame.dim, false);
+              out << "        </Geometry>\n"
+                  << "        <Topology TopologyType=\""
+                  << (frame.nodes_per_cell == 1 ? "Polyvertex" :
+                      frame.nodes_per_cell == 4 ? "Quadrilateral" :
+                                                  "Hexahedron")
+                  << "\" NumberOfElements=\"" << frame.n_cells << "\""
+                  << (frame.nodes_per_cell == 1 ? " NodesPerElement=\"1\"" :
+                                                  "")
+                  << ">\n";
+              data_item(frame.file,
+                        "cells",
+                        frame.n_cells,
+                        frame.nodes_per_cell,
+                        true);
+              out << "        </Topology>\n";
+              for (const Attribute &attribute : frame.attributes)
                 {
-                  const auto end = content.find('"', begin + tag.size());
-                  std::ostringstream value;
-                  value << std::setprecision(12) << time;
-                  content.replace(begin + tag.size(),
-                                  end - begin - tag.size(),
-                                  value.str());
+                  out << "        <Attribute Name=\"" << attribute.name
+                      << "\" AttributeType=\""
+                      << (attribute.n_components == 1 ? "Scalar" : "Vector")
+                      << "\" Center=\""
+                      << (attribute.on_cells ? "Cell" : "Node") << "\">\n";
+                  data_item(frame.file,
+                            attribute.name,
+                            attribute.on_cells ? frame.n_cells :
+                                                 frame.n_nodes,
+                            attribute.n_components,
+                            attribute.integer);
+                  out << "        </Attribute>\n";
                 }
-              out << content;
+              out << "      </Grid>\n";
             }
           out << "    </Grid>\n"
               << "  </Domain>\n"
@@ -148,19 +303,11 @@ namespace impm
       });
     }
 
-#define IMPM_INSTANTIATE(patch_dim, spacedim)                 \
-  template XDMFEntry write_frame<patch_dim, spacedim>(         \
-    const DataOutInterface<patch_dim, spacedim> &,             \
-    const std::string &,                                       \
-    const std::string &,                                       \
-    const double,                                              \
-    MPI_Comm);
-    IMPM_INSTANTIATE(0, 1)
-    IMPM_INSTANTIATE(0, 2)
-    IMPM_INSTANTIATE(0, 3)
-    IMPM_INSTANTIATE(1, 1)
-    IMPM_INSTANTIATE(2, 2)
-    IMPM_INSTANTIATE(3, 3)
-#undef IMPM_INSTANTIATE
+    template Frame
+    write_frame<1>(const Piece &, const std::string &, const std::string &, const double, MPI_Comm);
+    template Frame
+    write_frame<2>(const Piece &, const std::string &, const std::string &, const double, MPI_Comm);
+    template Frame
+    write_frame<3>(const Piece &, const std::string &, const std::string &, const double, MPI_Comm);
   } // namespace HDF5
 } // namespace impm

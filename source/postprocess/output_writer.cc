@@ -4,8 +4,6 @@
 #include <deal.II/base/utilities.h>
 #include <deal.II/grid/reference_cell.h>
 
-#include <deal.II/numerics/data_out.h>
-#include <deal.II/numerics/data_postprocessor.h>
 
 #include <impm/core/exceptions.h>
 #include <impm/particles/particle_properties.h>
@@ -14,7 +12,7 @@
 #include <impm/postprocess/vtu_writer.h>
 #include <impm/core/file_tools.h>
 
-// XDMFEntry::serialize() and the containers around it.
+// HDF5::Frame::serialize() and the containers around it.
 #include <boost/archive/text_iarchive.hpp>
 #include <boost/archive/text_oarchive.hpp>
 #include <boost/serialization/map.hpp>
@@ -37,75 +35,6 @@ namespace impm
 {
   namespace
   {
-    /// The material points as dim-0 patches, with the point fields of
-    /// doc/output.md.
-    template <int dim>
-    class ParticlePatches : public DataOutInterface<0, dim>
-    {
-    public:
-      ParticlePatches(const MaterialPoints<dim> &points,
-                      const unsigned int         rank)
-      {
-        using Props = ParticleProperties<dim>;
-        names.assign(dim, "velocity");
-        const auto scalars = VTU::point_scalar_names<dim>();
-        names.insert(names.end(), scalars.begin(), scalars.end());
-
-        patches.reserve(points.handler.n_locally_owned_particles());
-        for (const auto &particle : points.handler)
-          {
-            DataOutBase::Patch<0, dim> patch;
-            patch.vertices[0] = particle.get_location();
-            patch.patch_index = patches.size();
-            const auto props  = particle.get_properties();
-            const auto sigma =
-              read_symmetric_tensor<dim>(&props[Props::stress]);
-            patch.data.reinit(names.size(), 1);
-            unsigned int k = 0;
-            for (unsigned int d = 0; d < dim; ++d)
-              patch.data(k++, 0) = props[Props::velocity + d];
-            patch.data(k++, 0) = -trace(sigma) / dim;
-            for (unsigned int i = 0; i < Props::n_tensor_components; ++i)
-              patch.data(k++, 0) = props[Props::stress + i];
-            patch.data(k++, 0) = props[Props::material_id];
-            patch.data(k++, 0) = rank;
-            patch.data(k++, 0) = particle.get_id();
-            patches.push_back(std::move(patch));
-          }
-      }
-
-    protected:
-      const std::vector<DataOutBase::Patch<0, dim>> &
-      get_patches() const override
-      {
-        return patches;
-      }
-      std::vector<std::string>
-      get_dataset_names() const override
-      {
-        return names;
-      }
-      std::vector<
-        std::tuple<unsigned int,
-                   unsigned int,
-                   std::string,
-                   DataComponentInterpretation::DataComponentInterpretation>>
-      get_nonscalar_data_ranges() const override
-      {
-        if (dim == 1)
-          return {};
-        return {{0,
-                 dim - 1,
-                 "velocity",
-                 DataComponentInterpretation::component_is_part_of_vector}};
-      }
-
-    private:
-      std::vector<DataOutBase::Patch<0, dim>> patches;
-      std::vector<std::string>                names;
-    };
-
-
     std::string
     piece_name(const std::string &base, const unsigned int rank)
     {
@@ -178,13 +107,16 @@ namespace impm
     const unsigned int rank = Utilities::MPI::this_mpi_process(communicator);
     if (format == OutputFormat::hdf5)
       {
-        particle_entries.emplace_back(
-          time,
-          HDF5::write_frame(ParticlePatches<dim>(points, rank),
-                            directory,
-                            base,
-                            time,
-                            communicator));
+        VTU::PointArrays arrays = VTU::point_arrays(points, rank);
+        HDF5::Piece      piece;
+        piece.location = std::move(arrays.location);
+        piece.cell_vertices.resize(arrays.ids.size());
+        std::iota(piece.cell_vertices.begin(), piece.cell_vertices.end(), 0u);
+        piece.node_fields = std::move(arrays.fields);
+        piece.with_ids    = true;
+        piece.ids         = std::move(arrays.ids);
+        particle_frames.push_back(HDF5::write_frame<dim>(
+          piece, directory, base, time, communicator));
         return;
       }
     // The piece array by array.
@@ -226,7 +158,6 @@ namespace impm
     // any rank).
     // The mass at the vertices on other ranks' nodes, too (the engine's
     // vector is not ghosted here; a collective copy, as DataOut makes one).
-    const auto           &tria  = grid.get_triangulation();
     const CellTable<dim> &table = mpm.cell_table();
     typename ExplicitMPM<dim>::Vector mass(mpm.mass);
     mass.update_ghost_values();
@@ -266,104 +197,48 @@ namespace impm
                 break;
               }
         }
-    // DataOut visits them in the triangulation's order.
+    // In the triangulation's order, on any number of ranks.
     std::sort(shown.begin(), shown.end());
-    std::vector<int> position(tria.n_active_cells(), -1);
-    for (unsigned int i = 0; i < shown.size(); ++i)
-      position[shown[i]] = i;
-
-    if (format == OutputFormat::vtu)
+    const HDF5::Piece piece = grid_piece(grid, mpm, mass, shown, level_set, pressure);
+    if (format == OutputFormat::hdf5)
       {
-        write_grid_vtu(time, base, grid, mpm, mass, shown, level_set, pressure);
+        grid_frames.push_back(HDF5::write_frame<dim>(
+          piece, directory, base, time, communicator));
         return;
       }
-    DataOut<dim> data_out;
-    data_out.attach_dof_handler(grid.dof_handler);
-    std::vector<DataComponentInterpretation::DataComponentInterpretation>
-      interpretation(dim,
-                     DataComponentInterpretation::component_is_part_of_vector);
-    data_out.add_data_vector(mpm.velocity_new,
-                             std::vector<std::string>(dim, "velocity"),
-                             DataOut<dim>::type_dof_data,
-                             interpretation);
-    // The lumped mass is the same in each component's dof: a scalar.
-    class FirstComponent : public DataPostprocessorScalar<dim>
+    struct Writer
     {
-    public:
-      FirstComponent()
-          : DataPostprocessorScalar<dim>("nodal_mass", update_values)
-      {}
+      const HDF5::Piece &piece;
       void
-      evaluate_vector_field(
-        const DataPostprocessorInputs::Vector<dim> &inputs,
-        std::vector<Vector<double>> &computed_quantities) const override
+      write_vtu(std::ostream &out) const
       {
-        for (unsigned int q = 0; q < computed_quantities.size(); ++q)
-          computed_quantities[q](0) = inputs.solution_values[q](0);
+        VTU::write_cells<dim>(out,
+                              piece.location,
+                              piece.cell_vertices,
+                              piece.node_fields,
+                              piece.cell_fields);
       }
-    } nodal_mass;
-    data_out.add_data_vector(mpm.mass, nodal_mass);
-    Vector<float> level(tria.n_active_cells()), rank(tria.n_active_cells());
-    for (const unsigned int c : shown)
+      void
+      write_pvtu_record(std::ostream                   &out,
+                        const std::vector<std::string> &pieces) const
       {
-        level[c] = grid.refinement_level(table.cells[c]);
-        rank[c]  = table.cells[c]->subdomain_id();
+        VTU::write_cells_record(
+          out, pieces, piece.node_fields, piece.cell_fields);
       }
-    data_out.add_data_vector(level,
-                             "refinement_level",
-                             DataOut<dim>::type_cell_data);
-    data_out.add_data_vector(rank, "rank", DataOut<dim>::type_cell_data);
-    Vector<double> p, phi, type;
-    if (level_set != nullptr && pressure != nullptr)
-      {
-        p.reinit(tria.n_active_cells());
-        phi.reinit(tria.n_active_cells());
-        type.reinit(tria.n_active_cells());
-        for (const unsigned int c : shown)
-          {
-            p[c]    = c < pressure->size() ? (*pressure)[c] : 0.;
-            phi[c]  = c < level_set->phi.size() ? level_set->phi[c] : 0.;
-            type[c] = c < level_set->type.size() ?
-                        static_cast<double>(level_set->type[c]) :
-                        0.;
-          }
-        data_out.add_data_vector(p, "pressure", DataOut<dim>::type_cell_data);
-        data_out.add_data_vector(phi,
-                                 "level_set",
-                                 DataOut<dim>::type_cell_data);
-        data_out.add_data_vector(type,
-                                 "cell_type",
-                                 DataOut<dim>::type_cell_data);
-      }
-    using cell_iterator = typename Triangulation<dim>::cell_iterator;
-    const auto cell_of  = [&table, &shown](const Triangulation<dim> &t,
-                                          const int                 i) {
-      return i < static_cast<int>(shown.size()) ?
-               cell_iterator(table.cells[shown[i]]) :
-               t.end();
     };
-    data_out.set_cell_selection(
-      [cell_of](const Triangulation<dim> &t) { return cell_of(t, 0); },
-      [cell_of, &position](const Triangulation<dim> &t,
-                           const cell_iterator      &cell) {
-        return cell_of(t, position[cell->active_cell_index()] + 1);
-      });
-    data_out.build_patches(grid.mapping);
-    grid_entries.emplace_back(
-      time, HDF5::write_frame(data_out, directory, base, time, communicator));
+    write_pieces_and_record(directory, base, communicator, Writer{piece});
+    grid_records.emplace_back(time, base + ".pvtu");
   }
 
   template <int dim>
-  void
-  OutputWriter<dim>::write_grid_vtu(
-    const double                              time,
-    const std::string                        &base,
-    const BackgroundGrid<dim>                &grid,
-    const ExplicitMPM<dim>                   &mpm,
-    const typename ExplicitMPM<dim>::Vector  &mass,
-    const std::vector<unsigned int>          &shown,
-    const LevelSet<dim>                      *level_set,
-    const std::vector<double>                *pressure)
+  HDF5::Piece
+  OutputWriter<dim>::grid_piece(
+    const BackgroundGrid<dim>               &grid,
+    const ExplicitMPM<dim>                  &mpm,
+    const typename ExplicitMPM<dim>::Vector &mass,
+    const std::vector<unsigned int>         &shown,
+    const LevelSet<dim>                     *level_set,
+    const std::vector<double>               *pressure) const
   {
     // Each vertex once (numbered in the order the cells reach it), the
     // nodal fields at it, the cell fields once per cell (doc/output.md).
@@ -372,13 +247,13 @@ namespace impm
     const CellTable<dim>  &table    = mpm.cell_table();
     typename ExplicitMPM<dim>::Vector velocity(mpm.velocity_new);
     velocity.update_ghost_values();
-    std::vector<Point<dim>>   vertices;
-    std::vector<unsigned int> cell_vertices;
-    cell_vertices.reserve(per_cell * shown.size());
-    std::vector<VTU::Field> point_fields = {{"velocity", width, {}},
-                                            {"nodal_mass", 1, {}}};
-    std::vector<VTU::Field> cell_fields  = {{"refinement_level", 1, {}},
-                                           {"rank", 1, {}}};
+    HDF5::Piece piece;
+    piece.nodes_per_cell = per_cell;
+    piece.cell_vertices.reserve(per_cell * shown.size());
+    piece.node_fields = {{"velocity", width, {}}, {"nodal_mass", 1, {}}};
+    piece.cell_fields = {{"refinement_level", 1, {}}, {"rank", 1, {}}};
+    auto &node_fields = piece.node_fields;
+    auto &cell_fields = piece.cell_fields;
     if (level_set != nullptr && pressure != nullptr)
       for (const char *name : {"pressure", "level_set", "cell_type"})
         cell_fields.push_back({name, 1, {}});
@@ -390,19 +265,20 @@ namespace impm
         for (unsigned int v = 0; v < per_cell; ++v)
           {
             const auto [entry, added] =
-              number.emplace(cell->vertex_index(v), vertices.size());
-            cell_vertices.push_back(entry->second);
+              number.emplace(cell->vertex_index(v), number.size());
+            piece.cell_vertices.push_back(entry->second);
             if (!added)
               continue;
-            vertices.push_back(cell->vertex(v));
+            for (unsigned int d = 0; d < 3; ++d)
+              piece.location.push_back(d < dim ? cell->vertex(v)[d] : 0.);
             for (unsigned int d = 0; d < width; ++d)
               {
                 const bool in = d < dim;
                 const auto i  = in ? dof_cell->vertex_dof_index(v, d) : 0;
-                point_fields[0].values.push_back(in ? velocity(i) : 0.);
+                node_fields[0].values.push_back(in ? velocity(i) : 0.);
               }
             // The lumped mass is the same in each component's dof: a scalar.
-            point_fields[1].values.push_back(
+            node_fields[1].values.push_back(
               mass(dof_cell->vertex_dof_index(v, 0)));
           }
         cell_fields[0].values.push_back(grid.refinement_level(cell));
@@ -419,30 +295,7 @@ namespace impm
                 0.);
           }
       }
-    struct Writer
-    {
-      const std::vector<Point<dim>>   &vertices;
-      const std::vector<unsigned int> &cell_vertices;
-      const std::vector<VTU::Field>   &point_fields, &cell_fields;
-      void
-      write_vtu(std::ostream &out) const
-      {
-        VTU::write_cells<dim>(
-          out, vertices, cell_vertices, point_fields, cell_fields);
-      }
-      void
-      write_pvtu_record(std::ostream                   &out,
-                        const std::vector<std::string> &pieces) const
-      {
-        VTU::write_cells_record(out, pieces, point_fields, cell_fields);
-      }
-    };
-    write_pieces_and_record(
-      directory,
-      base,
-      communicator,
-      Writer{vertices, cell_vertices, point_fields, cell_fields});
-    grid_records.emplace_back(time, base + ".pvtu");
+    return piece;
   }
 
   template <int dim>
@@ -464,13 +317,11 @@ namespace impm
       {
         // Rewritten at every output, so the record lists all frames so far.
         HDF5::write_xdmf_record(directory + "/particles.xdmf",
-                          particle_entries,
-                          ReferenceCells::Vertex,
-                          communicator);
+                                particle_frames,
+                                communicator);
         HDF5::write_xdmf_record(directory + "/grid.xdmf",
-                          grid_entries,
-                          ReferenceCells::get_hypercube<dim>(),
-                          communicator);
+                                grid_frames,
+                                communicator);
         return;
       }
     collective_write(communicator, [&]() {
@@ -505,14 +356,14 @@ namespace impm
     state.set("output/record_times", times);
     state.set_string("output/particle_files", particle_files);
     state.set_string("output/grid_files", grid_files);
-    // hdf5: the XDMF entries (file names, sizes, fields of each frame),
-    // which deal.II's XDMFEntry serializes itself; one line of text.
+    // hdf5: the frames of the XDMF records (file names, sizes, fields of
+    // each frame), serialized by boost; one line of text.
     std::ostringstream xdmf;
     {
       boost::archive::text_oarchive archive(xdmf);
-      archive << particle_entries << grid_entries;
+      archive << particle_frames << grid_frames;
     }
-    state.set_string("output/xdmf_entries", xdmf.str());
+    state.set_string("output/hdf5_frames", xdmf.str());
   }
 
   template <int dim>
@@ -542,18 +393,18 @@ namespace impm
         particle_records.emplace_back(times[i], particle_files[i]);
         grid_records.emplace_back(times[i], grid_files[i]);
       }
-    particle_entries.clear();
-    grid_entries.clear();
-    std::istringstream xdmf(state.get_string("output/xdmf_entries"));
+    particle_frames.clear();
+    grid_frames.clear();
+    std::istringstream xdmf(state.get_string("output/hdf5_frames"));
     try
       {
         boost::archive::text_iarchive archive(xdmf);
-        archive >> particle_entries >> grid_entries;
+        archive >> particle_frames >> grid_frames;
       }
     catch (const std::exception &)
       {
         throw InputError("the checkpoint " + state.source() +
-                         ": the entry <output/xdmf_entries> is not "
+                         ": the entry <output/hdf5_frames> is not "
                          "readable.");
       }
   }

@@ -86,11 +86,13 @@ namespace impm
          {OutputFormat::vtu, OutputFormat::hdf5, OutputFormat::none})
       if (output_format_name(format) == prm.get("Output format"))
         output_format = format;
-    // deal.II 9.4's HDF5 writer refuses points in one space dimension.
+    // XDMF, the HDF5 frames' record, has geometries of 2 and 3 coordinates
+    // only.
     if (dim == 1 && output_format == OutputFormat::hdf5)
       throw InputError("Postprocess/Output format = hdf5 is not available "
-                       "with Dimension = 1 (deal.II writes HDF5 only for 2 "
-                       "or 3 space dimensions): use vtu.");
+                       "with Dimension = 1 (the XDMF records of the HDF5 "
+                       "frames describe 2 or 3 space dimensions only): use "
+                       "vtu.");
     const auto registered = registered_postprocessors<dim>();
     postprocessors.clear();
     for (const std::string &name :

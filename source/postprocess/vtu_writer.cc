@@ -144,11 +144,50 @@ namespace impm
       return names;
     }
 
+    template <int dim>
+    PointArrays
+    point_arrays(const MaterialPoints<dim> &points, const unsigned int rank)
+    {
+      using Props              = ParticleProperties<dim>;
+      const auto         n     = points.handler.n_locally_owned_particles();
+      constexpr int      nt    = Props::n_tensor_components;
+      const unsigned int width = dim == 1 ? 1 : 3;
+      PointArrays        arrays;
+      arrays.location.assign(3 * n, 0.f);
+      const std::vector<std::string> names = point_scalar_names<dim>();
+      arrays.fields.push_back({"velocity", width, std::vector<float>(width * n)});
+      // The id is written as an integer: a Float32 holds integers exactly
+      // only to 2^24 = 16.7 million.
+      for (unsigned int k = 0; k + 1 < names.size(); ++k)
+        arrays.fields.push_back({names[k], 1, std::vector<float>(n)});
+      arrays.ids.resize(n);
+      std::size_t i = 0;
+      for (const auto &particle : points.handler)
+        {
+          const auto props = particle.get_properties();
+          for (unsigned int d = 0; d < dim; ++d)
+            {
+              arrays.location[3 * i + d] = particle.get_location()[d];
+              arrays.fields[0].values[width * i + d] =
+                props[Props::velocity + d];
+            }
+          const auto sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
+          arrays.fields[1].values[i] = -trace(sigma) / dim;
+          for (unsigned int c = 0; c < nt; ++c)
+            arrays.fields[2 + c].values[i] = props[Props::stress + c];
+          arrays.fields[2 + nt].values[i] = props[Props::material_id];
+          arrays.fields[3 + nt].values[i] = rank;
+          arrays.ids[i]                   = particle.get_id();
+          ++i;
+        }
+      return arrays;
+    }
+
     /**
      * The material points' VTU piece written field by field from the
-     * particle handler: the file deal.II's write_vtu makes of
-     * ParticlePatches (the same arrays, names and compression), without a
-     * patch per point and the copies deal.II makes of them (doc/output.md).
+     * particle handler: the file deal.II's write_vtu made of the points'
+     * patches (the same arrays, names and compression), without a patch
+     * per point and the copies deal.II makes of them (doc/output.md).
      */
     template <int dim>
     void
@@ -156,42 +195,15 @@ namespace impm
                  const MaterialPoints<dim> &points,
                  const unsigned int         rank)
     {
-      using Props           = ParticleProperties<dim>;
-      const auto         n  = points.handler.n_locally_owned_particles();
-      constexpr int      nt = Props::n_tensor_components;
-      std::vector<float> location(3 * n, 0.f), velocity;
-      // The id is written as an integer: a Float32 holds integers exactly
-      // only to 2^24 = 16.7 million.
-      std::vector<std::vector<float>> scalars(3 + nt, std::vector<float>(n));
-      std::vector<std::int64_t>       ids(n);
-      velocity.assign((dim == 1 ? 1 : 3) * n, 0.f);
-      std::size_t i = 0;
-      for (const auto &particle : points.handler)
-        {
-          const auto props = particle.get_properties();
-          for (unsigned int d = 0; d < dim; ++d)
-            {
-              location[3 * i + d]                  = particle.get_location()[d];
-              velocity[(dim == 1 ? 1 : 3) * i + d] = props[Props::velocity + d];
-            }
-          const auto sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
-          scalars[0][i]    = -trace(sigma) / dim;
-          for (unsigned int c = 0; c < nt; ++c)
-            scalars[1 + c][i] = props[Props::stress + c];
-          scalars[1 + nt][i] = props[Props::material_id];
-          scalars[2 + nt][i] = rank;
-          ids[i]             = particle.get_id();
-          ++i;
-        }
-      const std::vector<std::string> names = point_scalar_names<dim>();
-
+      const PointArrays arrays = point_arrays(points, rank);
+      const std::size_t n      = arrays.ids.size();
       write_header(out);
       out << "<Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n
           << "\" >\n"
           << "  <Points>\n"
           << "    <DataArray type=\"Float32\" NumberOfComponents=\"3\" "
              "format=\"binary\">\n";
-      write_compressed_array(out, location);
+      write_compressed_array(out, arrays.location);
       out << "    </DataArray>\n  </Points>\n\n  <Cells>\n"
           << "    <DataArray type=\"Int32\" Name=\"connectivity\" "
              "format=\"binary\">\n";
@@ -210,21 +222,11 @@ namespace impm
       write_compressed_array(out,
                              std::vector<std::uint8_t>(n, 1)); // VTK_VERTEX
       out << "    </DataArray>\n  </Cells>\n"
-          << "  <PointData Scalars=\"scalars\">\n"
-          << "    <DataArray type=\"Float32\" Name=\"velocity\""
-          << (dim == 1 ? "" : " NumberOfComponents=\"3\"")
-          << " format=\"binary\">\n";
-      write_compressed_array(out, velocity);
-      out << "    </DataArray>\n";
-      for (unsigned int k = 0; k < scalars.size(); ++k)
-        {
-          out << "    <DataArray type=\"Float32\" Name=\"" << names[k]
-              << "\" format=\"binary\">\n";
-          write_compressed_array(out, scalars[k]);
-          out << "    </DataArray>\n";
-        }
+          << "  <PointData Scalars=\"scalars\">\n";
+      for (const Field &field : arrays.fields)
+        write_field(out, field);
       out << "    <DataArray type=\"Int64\" Name=\"id\" format=\"binary\">\n";
-      write_compressed_array(out, ids);
+      write_compressed_array(out, arrays.ids);
       out << "    </DataArray>\n";
       out << "  </PointData>\n </Piece>\n </UnstructuredGrid>\n</VTKFile>\n";
     }
@@ -233,7 +235,7 @@ namespace impm
     template <int dim>
     void
     write_cells(std::ostream                    &out,
-                const std::vector<Point<dim>>   &vertices,
+                const std::vector<float>        &location,
                 const std::vector<unsigned int> &cell_vertices,
                 const std::vector<Field>        &point_fields,
                 const std::vector<Field>        &cell_fields)
@@ -242,15 +244,11 @@ namespace impm
       const std::size_t      n_cells  = cell_vertices.size() / per_cell;
       const auto [type, order]        = vtk_cell<dim>();
       write_header(out);
-      out << "<Piece NumberOfPoints=\"" << vertices.size()
+      out << "<Piece NumberOfPoints=\"" << location.size() / 3
           << "\" NumberOfCells=\"" << n_cells << "\" >\n"
           << "  <Points>\n"
           << "    <DataArray type=\"Float32\" NumberOfComponents=\"3\" "
              "format=\"binary\">\n";
-      std::vector<float> location(3 * vertices.size(), 0.f);
-      for (std::size_t i = 0; i < vertices.size(); ++i)
-        for (unsigned int d = 0; d < dim; ++d)
-          location[3 * i + d] = vertices[i][d];
       write_compressed_array(out, location);
       out << "    </DataArray>\n  </Points>\n\n  <Cells>\n"
           << "    <DataArray type=\"Int32\" Name=\"connectivity\" "
@@ -343,11 +341,12 @@ namespace impm
 #define IMPM_INSTANTIATE(dim)                                                           \
   template std::vector<std::string> point_scalar_names<dim>();                          \
   template std::vector<Declaration> point_declarations<dim>();                          \
+  template PointArrays point_arrays<dim>(const MaterialPoints<dim> &, const unsigned int); \
   template void                     write_points<dim>(std::ostream &,                   \
                                   const MaterialPoints<dim> &,      \
                                   const unsigned int);              \
   template void                     write_cells<dim>(std::ostream &,                    \
-                                 const std::vector<Point<dim>> &,   \
+                                 const std::vector<float> &,        \
                                  const std::vector<unsigned int> &, \
                                  const std::vector<Field> &,        \
                                  const std::vector<Field> &);

@@ -2,6 +2,8 @@
 
 #include <deal.II/base/data_out_base.h>
 
+#include <impm/postprocess/hdf5_writer.h>
+
 #include <impm/checkpoint/saved_state.h>
 #include <impm/grid/background_grid.h>
 #include <impm/methods/explicit/explicit_mpm.h>
@@ -98,17 +100,15 @@ namespace impm
                const ExplicitMPM<dim>    &mpm,
                const LevelSet<dim>       *level_set,
                const std::vector<double> *pressure);
-    /// The VTU piece of the cells @p shown (active cell indices) and its
-    /// record; @p mass is the ghosted nodal mass.
-    void
-    write_grid_vtu(const double                             time,
-                   const std::string                       &base,
-                   const BackgroundGrid<dim>               &grid,
-                   const ExplicitMPM<dim>                  &mpm,
-                   const typename ExplicitMPM<dim>::Vector &mass,
-                   const std::vector<unsigned int>         &shown,
-                   const LevelSet<dim>                     *level_set,
-                   const std::vector<double>               *pressure);
+    /// The grid frame's piece of the cells @p shown (active cell indices);
+    /// @p mass is the ghosted nodal mass.
+    HDF5::Piece
+    grid_piece(const BackgroundGrid<dim>               &grid,
+               const ExplicitMPM<dim>                  &mpm,
+               const typename ExplicitMPM<dim>::Vector &mass,
+               const std::vector<unsigned int>         &shown,
+               const LevelSet<dim>                     *level_set,
+               const std::vector<double>               *pressure) const;
 
     std::string                                 directory;
     MPI_Comm                                    communicator;
@@ -116,8 +116,7 @@ namespace impm
     unsigned int                                outputs_per_grid_frame;
     unsigned int                                counter = 0;
     std::vector<std::pair<double, std::string>> particle_records, grid_records;
-    /// The frames so far (time, entry) of particles.xdmf and grid.xdmf
-    /// (hdf5 format).
-    std::vector<std::pair<double, XDMFEntry>> particle_entries, grid_entries;
+    /// The frames so far of particles.xdmf and grid.xdmf (hdf5 format).
+    std::vector<HDF5::Frame> particle_frames, grid_frames;
   };
 } // namespace impm

@@ -4,6 +4,7 @@
 
 #include <impm/particles/material_points.h>
 
+#include <cstdint>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -35,6 +36,20 @@ namespace impm
     std::vector<std::string>
     point_scalar_names();
 
+    /// The arrays of the material points owned by this rank, which the VTU
+    /// and the HDF5 frames write (doc/output.md, "Point fields"): 3
+    /// coordinates per point, the fields (velocity, then
+    /// point_scalar_names() but the id) and the ids.
+    struct PointArrays
+    {
+      std::vector<float>        location;
+      std::vector<Field>        fields;
+      std::vector<std::int64_t> ids;
+    };
+    template <int dim>
+    PointArrays
+    point_arrays(const MaterialPoints<dim> &points, const unsigned int rank);
+
     /// The material points owned by this rank as VTK vertices with their
     /// fields (doc/output.md, "Point fields").
     template <int dim>
@@ -44,8 +59,9 @@ namespace impm
                  const unsigned int         rank);
 
     /**
-     * Cells given by @p cell_vertices (2^dim indices into @p vertices per
-     * cell, in deal.II's vertex order), with fields at the vertices and on
+     * Cells given by @p cell_vertices (2^dim indices into the vertices per
+     * cell, in deal.II's vertex order; @p location has 3 coordinates per
+     * vertex), with fields at the vertices and on
      * the cells. Each vertex is written once, and a cell field once per
      * cell (VTK's CellData), unlike deal.II's DataOut, which writes a patch
      * with its own vertices per cell.
@@ -53,7 +69,7 @@ namespace impm
     template <int dim>
     void
     write_cells(std::ostream                    &out,
-                const std::vector<Point<dim>>   &vertices,
+                const std::vector<float>        &location,
                 const std::vector<unsigned int> &cell_vertices,
                 const std::vector<Field>        &point_fields,
                 const std::vector<Field>        &cell_fields);
