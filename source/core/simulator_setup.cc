@@ -72,7 +72,8 @@ namespace impm
         directory,
         communicator,
         postprocessors.output_format,
-        postprocessors.outputs_per_grid_frame);
+        postprocessors.outputs_per_grid_frame,
+        postprocessors.output_fields);
     if (checkpoint.resume) // postprocessors, statistics rows, output records
       finish_resume();
     is_set_up = true;

@@ -86,14 +86,16 @@ namespace impm
   }
 
   template <int dim>
-  OutputWriter<dim>::OutputWriter(const std::string &directory,
-                                  MPI_Comm           comm,
-                                  const OutputFormat format,
-                                  const unsigned int outputs_per_grid_frame)
+  OutputWriter<dim>::OutputWriter(const std::string              &directory,
+                                  MPI_Comm                        comm,
+                                  const OutputFormat              format,
+                                  const unsigned int              outputs_per_grid_frame,
+                                  const VTU::PointFieldSelection &point_fields)
       : directory(directory)
       , communicator(comm)
       , format(format)
       , outputs_per_grid_frame(outputs_per_grid_frame)
+      , point_fields(point_fields)
   {
     Assert(format != OutputFormat::none, ExcInternalError());
   }
@@ -107,13 +109,13 @@ namespace impm
     const unsigned int rank = Utilities::MPI::this_mpi_process(communicator);
     if (format == OutputFormat::hdf5)
       {
-        VTU::PointArrays arrays = VTU::point_arrays(points, rank);
+        VTU::PointArrays arrays = VTU::point_arrays(points, rank, point_fields);
         HDF5::Piece      piece;
         piece.location = std::move(arrays.location);
         piece.cell_vertices.resize(arrays.ids.size());
         std::iota(piece.cell_vertices.begin(), piece.cell_vertices.end(), 0u);
         piece.node_fields = std::move(arrays.fields);
-        piece.with_ids    = true;
+        piece.with_ids    = arrays.with_ids;
         piece.ids         = std::move(arrays.ids);
         particle_frames.push_back(HDF5::write_frame<dim>(
           piece, directory, base, time, communicator));
@@ -122,21 +124,28 @@ namespace impm
     // The piece array by array.
     struct Writer
     {
-      const MaterialPoints<dim> &points;
-      const unsigned int         rank;
+      const MaterialPoints<dim>      &points;
+      const unsigned int              rank;
+      const VTU::PointFieldSelection &fields;
       void
       write_vtu(std::ostream &out) const
       {
-        VTU::write_points(out, points, rank);
+        VTU::write_points(out, points, rank, fields);
       }
       void
       write_pvtu_record(std::ostream                   &out,
                         const std::vector<std::string> &pieces) const
       {
-        VTU::write_record(out, pieces, VTU::point_declarations<dim>(), {});
+        VTU::write_record(out,
+                          pieces,
+                          VTU::point_declarations<dim>(fields),
+                          {});
       }
     };
-    write_pieces_and_record(directory, base, communicator, Writer{points, rank});
+    write_pieces_and_record(directory,
+                            base,
+                            communicator,
+                            Writer{points, rank, point_fields});
     particle_records.emplace_back(time, base + ".pvtu");
   }
 

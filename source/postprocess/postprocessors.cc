@@ -2,6 +2,7 @@
 
 #include <impm/core/exceptions.h>
 #include <impm/postprocess/postprocessors.h>
+#include <impm/postprocess/vtu_writer.h>
 
 #include <set>
 
@@ -45,6 +46,23 @@ namespace impm
       "grid.pvd for ParaView; hdf5: particles_NNNNN.h5 and grid_NNNNN.h5 "
       "(parallel HDF5, one file for all ranks) with particles.xdmf and "
       "grid.xdmf for ParaView (Xdmf reader); none: only statistics.csv.");
+    {
+      std::string groups, all;
+      for (const std::string &group : VTU::point_field_groups())
+        {
+          groups += (groups.empty() ? "" : "|") + group;
+          all += (all.empty() ? "" : ", ") + group;
+        }
+      prm.declare_entry(
+        "Output fields",
+        all,
+        Patterns::MultipleSelection(groups),
+        "The point fields of the particle frames (vtu and hdf5), a list of " +
+          all +
+          " (stress: all its components); the points' positions are always "
+          "written. A large run keeps its frames small with fewer fields. "
+          "The grid frames hold all grid fields.");
+    }
     // The names come from the registry, in its fixed listing order.
     std::string names;
     for (const auto &info : registered_postprocessors<dim>())
@@ -82,6 +100,8 @@ namespace impm
         "Postprocess/Output interval = " + prm.get("Output interval") +
         " is not allowed: it must be > 0.");
     outputs_per_grid_frame = prm.get_integer("Outputs per grid frame");
+    output_fields =
+      Utilities::split_string_list(prm.get("Output fields"));
     for (const OutputFormat format :
          {OutputFormat::vtu, OutputFormat::hdf5, OutputFormat::none})
       if (output_format_name(format) == prm.get("Output format"))

@@ -5,6 +5,7 @@
 #include <impm/particles/particle_properties.h>
 #include <impm/postprocess/vtu_writer.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <numeric>
 #include <string>
@@ -144,9 +145,31 @@ namespace impm
       return names;
     }
 
+    std::vector<std::string>
+    point_field_groups()
+    {
+      return {"velocity", "pressure", "stress", "material_id", "rank", "id"};
+    }
+
+    namespace
+    {
+      /// Whether the point field @p name (velocity or one of
+      /// point_scalar_names()) is among @p selected.
+      bool
+      is_selected(const PointFieldSelection &selected, const std::string &name)
+      {
+        const std::string group =
+          name.rfind("stress_", 0) == 0 ? "stress" : name;
+        return std::find(selected.begin(), selected.end(), group) !=
+               selected.end();
+      }
+    } // namespace
+
     template <int dim>
     PointArrays
-    point_arrays(const MaterialPoints<dim> &points, const unsigned int rank)
+    point_arrays(const MaterialPoints<dim> &points,
+                 const unsigned int         rank,
+                 const PointFieldSelection &selected)
     {
       using Props              = ParticleProperties<dim>;
       const auto         n     = points.handler.n_locally_owned_particles();
@@ -154,32 +177,41 @@ namespace impm
       const unsigned int width = dim == 1 ? 1 : 3;
       PointArrays        arrays;
       arrays.location.assign(3 * n, 0.f);
-      const std::vector<std::string> names = point_scalar_names<dim>();
-      arrays.fields.push_back({"velocity", width, std::vector<float>(width * n)});
+      // Every field's values, then the unselected ones dropped: the loop
+      // over the points stays one (the fields are a few percent of a
+      // frame's cost, doc/output.md).
+      std::vector<std::string> names = point_scalar_names<dim>();
+      names.pop_back(); // the id: an integer array
+      std::vector<Field> fields = {
+        {"velocity", width, std::vector<float>(width * n)}};
+      for (const std::string &name : names)
+        fields.push_back({name, 1, std::vector<float>(n)});
       // The id is written as an integer: a Float32 holds integers exactly
       // only to 2^24 = 16.7 million.
-      for (unsigned int k = 0; k + 1 < names.size(); ++k)
-        arrays.fields.push_back({names[k], 1, std::vector<float>(n)});
-      arrays.ids.resize(n);
+      arrays.with_ids = is_selected(selected, "id");
+      arrays.ids.resize(arrays.with_ids ? n : 0);
       std::size_t i = 0;
       for (const auto &particle : points.handler)
         {
           const auto props = particle.get_properties();
           for (unsigned int d = 0; d < dim; ++d)
             {
-              arrays.location[3 * i + d] = particle.get_location()[d];
-              arrays.fields[0].values[width * i + d] =
-                props[Props::velocity + d];
+              arrays.location[3 * i + d]     = particle.get_location()[d];
+              fields[0].values[width * i + d] = props[Props::velocity + d];
             }
           const auto sigma = read_symmetric_tensor<dim>(&props[Props::stress]);
-          arrays.fields[1].values[i] = -trace(sigma) / dim;
+          fields[1].values[i] = -trace(sigma) / dim;
           for (unsigned int c = 0; c < nt; ++c)
-            arrays.fields[2 + c].values[i] = props[Props::stress + c];
-          arrays.fields[2 + nt].values[i] = props[Props::material_id];
-          arrays.fields[3 + nt].values[i] = rank;
-          arrays.ids[i]                   = particle.get_id();
+            fields[2 + c].values[i] = props[Props::stress + c];
+          fields[2 + nt].values[i] = props[Props::material_id];
+          fields[3 + nt].values[i] = rank;
+          if (arrays.with_ids)
+            arrays.ids[i] = particle.get_id();
           ++i;
         }
+      for (Field &field : fields)
+        if (is_selected(selected, field.name))
+          arrays.fields.push_back(std::move(field));
       return arrays;
     }
 
@@ -193,10 +225,11 @@ namespace impm
     void
     write_points(std::ostream              &out,
                  const MaterialPoints<dim> &points,
-                 const unsigned int         rank)
+                 const unsigned int         rank,
+                 const PointFieldSelection &selected)
     {
-      const PointArrays arrays = point_arrays(points, rank);
-      const std::size_t n      = arrays.ids.size();
+      const PointArrays arrays = point_arrays(points, rank, selected);
+      const std::size_t n      = arrays.location.size() / 3;
       write_header(out);
       out << "<Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n
           << "\" >\n"
@@ -225,9 +258,13 @@ namespace impm
           << "  <PointData Scalars=\"scalars\">\n";
       for (const Field &field : arrays.fields)
         write_field(out, field);
-      out << "    <DataArray type=\"Int64\" Name=\"id\" format=\"binary\">\n";
-      write_compressed_array(out, arrays.ids);
-      out << "    </DataArray>\n";
+      if (arrays.with_ids)
+        {
+          out << "    <DataArray type=\"Int64\" Name=\"id\" "
+                 "format=\"binary\">\n";
+          write_compressed_array(out, arrays.ids);
+          out << "    </DataArray>\n";
+        }
       out << "  </PointData>\n </Piece>\n </UnstructuredGrid>\n</VTKFile>\n";
     }
 
@@ -281,12 +318,14 @@ namespace impm
 
     template <int dim>
     std::vector<Declaration>
-    point_declarations()
+    point_declarations(const PointFieldSelection &selected)
     {
-      std::vector<Declaration> arrays = {
-        {"velocity", dim == 1 ? 1u : 3u, "Float32"}};
+      std::vector<Declaration> arrays;
+      if (is_selected(selected, "velocity"))
+        arrays.push_back({"velocity", dim == 1 ? 1u : 3u, "Float32"});
       for (const std::string &name : point_scalar_names<dim>())
-        arrays.push_back({name, 1, name == "id" ? "Int64" : "Float32"});
+        if (is_selected(selected, name))
+          arrays.push_back({name, 1, name == "id" ? "Int64" : "Float32"});
       return arrays;
     }
 
@@ -340,11 +379,12 @@ namespace impm
 
 #define IMPM_INSTANTIATE(dim)                                                           \
   template std::vector<std::string> point_scalar_names<dim>();                          \
-  template std::vector<Declaration> point_declarations<dim>();                          \
-  template PointArrays point_arrays<dim>(const MaterialPoints<dim> &, const unsigned int); \
+  template std::vector<Declaration> point_declarations<dim>(const PointFieldSelection &); \
+  template PointArrays point_arrays<dim>(const MaterialPoints<dim> &, const unsigned int, const PointFieldSelection &); \
   template void                     write_points<dim>(std::ostream &,                   \
                                   const MaterialPoints<dim> &,      \
-                                  const unsigned int);              \
+                                  const unsigned int,               \
+                                  const PointFieldSelection &);     \
   template void                     write_cells<dim>(std::ostream &,                    \
                                  const std::vector<float> &,        \
                                  const std::vector<unsigned int> &, \

@@ -48,11 +48,14 @@ namespace impm
   {
   public:
     /// @p format is vtu or hdf5; a grid frame is written with every
-    /// @p outputs_per_grid_frame-th output (the first included; 0: none).
-    OutputWriter(const std::string &directory,
-                 MPI_Comm           comm,
-                 const OutputFormat format                 = OutputFormat::vtu,
-                 const unsigned int outputs_per_grid_frame = 1);
+    /// @p outputs_per_grid_frame-th output (the first included; 0: none);
+    /// the particle frames hold the point fields @p point_fields.
+    OutputWriter(const std::string               &directory,
+                 MPI_Comm                         comm,
+                 const OutputFormat               format = OutputFormat::vtu,
+                 const unsigned int               outputs_per_grid_frame = 1,
+                 const VTU::PointFieldSelection  &point_fields =
+                   VTU::point_field_groups());
 
     /// True when the next write() is to write a grid frame: with every
     /// outputs_per_grid_frame-th output, and with a @p last state's (the
@@ -114,6 +117,7 @@ namespace impm
     MPI_Comm                                    communicator;
     OutputFormat                                format;
     unsigned int                                outputs_per_grid_frame;
+    VTU::PointFieldSelection                    point_fields;
     unsigned int                                counter = 0;
     std::vector<std::pair<double, std::string>> particle_records, grid_records;
     /// The frames so far of particles.xdmf and grid.xdmf (hdf5 format).

@@ -51,6 +51,8 @@ namespace impm
     OutputFormat output_format  = OutputFormat::vtu;
     /// A grid frame with every this many-th output (0: none).
     unsigned int outputs_per_grid_frame = 1;
+    /// The point fields of the particle frames (VTU::point_field_groups()).
+    std::vector<std::string> output_fields;
 
   private:
     /// The selected postprocessors with their names, in the order of List

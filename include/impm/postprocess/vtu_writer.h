@@ -36,19 +36,31 @@ namespace impm
     std::vector<std::string>
     point_scalar_names();
 
+    /// The point fields a frame holds (Postprocess/Output fields): names of
+    /// point_field_groups(); "stress" stands for all stress components.
+    using PointFieldSelection = std::vector<std::string>;
+
+    /// velocity, pressure, stress, material_id, rank, id: the choices of
+    /// Postprocess/Output fields, in the order the frames hold them.
+    std::vector<std::string>
+    point_field_groups();
+
     /// The arrays of the material points owned by this rank, which the VTU
     /// and the HDF5 frames write (doc/output.md, "Point fields"): 3
-    /// coordinates per point, the fields (velocity, then
-    /// point_scalar_names() but the id) and the ids.
+    /// coordinates per point, the @p selected fields (velocity, then
+    /// point_scalar_names() but the id) and, if selected, the ids.
     struct PointArrays
     {
       std::vector<float>        location;
       std::vector<Field>        fields;
+      bool                      with_ids = false;
       std::vector<std::int64_t> ids;
     };
     template <int dim>
     PointArrays
-    point_arrays(const MaterialPoints<dim> &points, const unsigned int rank);
+    point_arrays(const MaterialPoints<dim>  &points,
+                 const unsigned int          rank,
+                 const PointFieldSelection  &selected);
 
     /// The material points owned by this rank as VTK vertices with their
     /// fields (doc/output.md, "Point fields").
@@ -56,7 +68,8 @@ namespace impm
     void
     write_points(std::ostream              &out,
                  const MaterialPoints<dim> &points,
-                 const unsigned int         rank);
+                 const unsigned int         rank,
+                 const PointFieldSelection &selected);
 
     /**
      * Cells given by @p cell_vertices (2^dim indices into the vertices per
@@ -85,7 +98,7 @@ namespace impm
     /// The arrays write_points() writes, in its order.
     template <int dim>
     std::vector<Declaration>
-    point_declarations();
+    point_declarations(const PointFieldSelection &selected);
 
     /// The .pvtu record of pieces with these point and cell arrays.
     void
