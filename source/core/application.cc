@@ -4,6 +4,7 @@
 #include <impm/core/application.h>
 #include <impm/core/stop_signal.h>
 #include <impm/core/exceptions.h>
+#include <impm/core/failure_agreement.h>
 #include <impm/core/parameter_tools.h>
 #include <impm/core/simulator.h>
 #include <impm/core/version.h>
@@ -16,6 +17,11 @@ namespace impm
 {
   namespace
   {
+    /// Seconds a rank that caught an exception waits for the others to
+    /// catch one too (a failure found by all ranks reaches them within the
+    /// same step) before it takes its failure for its own.
+    constexpr double failure_patience = 30;
+
     const char *usage = "usage: impm PARAMETER_FILE [--set "
                         "'Subsection/Name=value']... [--output-directory DIR]\n"
                         "       impm --print-parameters\n"
@@ -116,8 +122,45 @@ namespace impm
                   std::ostream                   &out,
                   std::ostream                   &err)
   {
-    const bool root =
-      dealii::Utilities::MPI::this_mpi_process(communicator) == 0;
+    const unsigned int rank = dealii::Utilities::MPI::this_mpi_process(communicator);
+    const unsigned int n_ranks =
+      dealii::Utilities::MPI::n_mpi_processes(communicator);
+    const bool root = rank == 0;
+    // The ranks that caught an exception find out on a communicator of
+    // their own whether all of them did (core/failure_agreement.h).
+    struct FailureCommunicator
+    {
+      MPI_Comm comm;
+      explicit FailureCommunicator(MPI_Comm c)
+      {
+        MPI_Comm_dup(c, &comm);
+      }
+      ~FailureCommunicator()
+      {
+        MPI_Comm_free(&comm);
+      }
+    } failure(communicator);
+    // Rank 0 reports a failure that every rank found (the message and,
+    // for a run failure, where the state went); a rank that failed alone
+    // reports it itself and aborts the run, whose other ranks wait in a
+    // collective call and can write no state.
+    const auto report = [&](const int          code,
+                            const std::string &message,
+                            const std::string &state_note = "") {
+      MPI_Request pending;
+      if (n_ranks > 1 &&
+          !all_ranks_arrive(failure.comm, failure_patience, pending))
+        {
+          err << "impm: rank " << rank << " of " << n_ranks << ": " << message
+              << "\nimpm: the other ranks did not fail with it: the run is "
+                 "aborted, and its last state is not written."
+              << std::endl;
+          MPI_Abort(communicator, code);
+        }
+      if (root)
+        err << "impm: " << message << state_note << std::endl;
+      return code;
+    };
     try
       {
         const CommandLine line = parse_command_line(arguments);
@@ -204,30 +247,27 @@ namespace impm
       }
     catch (const InputError &e)
       {
-        if (root)
-          err << "impm: error in the input: " << e.what() << std::endl;
-        return ExitCode::bad_input;
+        return report(ExitCode::bad_input,
+                      std::string("error in the input: ") + e.what());
       }
     catch (const RunFailure &e)
       {
-        if (root)
-          err << "impm: the run failed: " << e.what()
-              << "\nimpm: the last state was written to the output directory."
-              << std::endl;
-        return ExitCode::run_failed;
+        return report(ExitCode::run_failed,
+                      std::string("the run failed: ") + e.what(),
+                      "\nimpm: the last state was written to the output "
+                      "directory.");
       }
     catch (const OutputError &e)
       {
-        if (root)
-          err << "impm: output could not be written: " << e.what() << std::endl;
-        return ExitCode::output_error;
+        return report(ExitCode::output_error,
+                      std::string("output could not be written: ") +
+                        e.what());
       }
     catch (const std::exception &e)
       {
-        if (root)
-          err << "impm: the run failed with an internal error: "
-              << parameter_error_message(e) << std::endl;
-        return ExitCode::run_failed;
+        return report(ExitCode::run_failed,
+                      "the run failed with an internal error: " +
+                        parameter_error_message(e));
       }
   }
 } // namespace impm
