@@ -112,7 +112,7 @@ namespace impm
         VTU::PointArrays arrays = VTU::point_arrays(points, rank, point_fields);
         HDF5::Piece      piece;
         piece.location = std::move(arrays.location);
-        piece.cell_vertices.resize(arrays.ids.size());
+        piece.cell_vertices.resize(piece.location.size() / 3);
         std::iota(piece.cell_vertices.begin(), piece.cell_vertices.end(), 0u);
         piece.node_fields = std::move(arrays.fields);
         piece.with_ids    = arrays.with_ids;
