@@ -9,6 +9,7 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <utility>
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
@@ -157,12 +158,26 @@ namespace impm
       for (std::uint64_t i = 0; i < n_nodes; ++i)
         for (unsigned int d = 0; d < dim; ++d)
           nodes[dim * i + d] = piece.location[3 * i + d];
+      // Every rank's first node, for the vertices other ranks write.
+      std::vector<std::uint64_t> first_node;
+      if (piece.vertices_across_ranks)
+        {
+          first_node = Utilities::MPI::all_gather(comm, n_nodes);
+          std::uint64_t sum = 0;
+          for (auto &n : first_node)
+            sum += std::exchange(n, sum);
+        }
       const auto                order = xdmf_vertex_order(per_cell);
       std::vector<std::int64_t> cells(piece.cell_vertices.size());
       for (std::uint64_t c = 0; c < n_cells; ++c)
         for (unsigned int v = 0; v < per_cell; ++v)
-          cells[per_cell * c + v] =
-            first[0] + piece.cell_vertices[per_cell * c + order[v]];
+          {
+            const std::size_t i = per_cell * c + order[v];
+            cells[per_cell * c + v] =
+              (first_node.empty() ? first[0] :
+                                    first_node[piece.cell_vertex_ranks[i]]) +
+              piece.cell_vertices[i];
+          }
       for (const auto &[fields, on_cells] :
            {std::make_pair(&piece.node_fields, false),
             std::make_pair(&piece.cell_fields, true)})

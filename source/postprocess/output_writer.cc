@@ -208,7 +208,8 @@ namespace impm
         }
     // In the triangulation's order, on any number of ranks.
     std::sort(shown.begin(), shown.end());
-    const HDF5::Piece piece = grid_piece(grid, mpm, mass, shown, level_set, pressure);
+    const HDF5::Piece piece = grid_piece(
+      grid, mpm, mass, shown, level_set, pressure, format == OutputFormat::hdf5);
     if (format == OutputFormat::hdf5)
       {
         grid_frames.push_back(HDF5::write_frame<dim>(
@@ -247,10 +248,14 @@ namespace impm
     const typename ExplicitMPM<dim>::Vector &mass,
     const std::vector<unsigned int>         &shown,
     const LevelSet<dim>                     *level_set,
-    const std::vector<double>               *pressure) const
+    const std::vector<double>               *pressure,
+    const bool                               one_file) const
   {
     // Each vertex once (numbered in the order the cells reach it), the
     // nodal fields at it, the cell fields once per cell (doc/output.md).
+    // In one file for all ranks (HDF5) a vertex on the boundary between
+    // ranks' cells is written once too, by the rank that owns its dofs:
+    // the others ask it for its number there.
     constexpr unsigned int per_cell = 1u << dim;
     const unsigned int     width    = dim == 1 ? 1 : 3;
     const CellTable<dim>  &table    = mpm.cell_table();
@@ -266,29 +271,72 @@ namespace impm
     if (level_set != nullptr && pressure != nullptr)
       for (const char *name : {"pressure", "level_set", "cell_type"})
         cell_fields.push_back({name, 1, {}});
-    std::map<unsigned int, unsigned int> number; // triangulation vertex -> piece
+    // A vertex by the dof of its first component: its number here.
+    std::map<types::global_dof_index, unsigned int> number;
+    const auto add_node = [&](const types::global_dof_index *dofs,
+                              const double                  *x) {
+      const auto [entry, added] = number.emplace(dofs[0], number.size());
+      if (added)
+        {
+          for (unsigned int d = 0; d < 3; ++d)
+            piece.location.push_back(d < dim ? x[d] : 0.);
+          for (unsigned int d = 0; d < width; ++d)
+            node_fields[0].values.push_back(d < dim ? velocity(dofs[d]) : 0.);
+          // The lumped mass is the same in each component's dof: a scalar.
+          node_fields[1].values.push_back(mass(dofs[0]));
+        }
+      return entry->second;
+    };
+    // The ranks' ranges of dofs (contiguous per rank, in rank order).
+    const unsigned int this_rank = Utilities::MPI::this_mpi_process(communicator);
+    const bool shared = one_file && Utilities::MPI::n_mpi_processes(communicator) > 1;
+    std::vector<std::pair<types::global_dof_index, types::global_dof_index>>
+      ranges;
+    if (shared)
+      ranges = Utilities::MPI::all_gather(communicator,
+                                          mass.get_partitioner()->local_range());
+    const auto owner = [&](const types::global_dof_index dof) {
+      for (unsigned int r = 0; r < ranges.size(); ++r)
+        if (dof >= ranges[r].first && dof < ranges[r].second)
+          return r;
+      Assert(false, ExcInternalError());
+      return this_rank;
+    };
+    // Per owner: the vertices asked for (dim dofs and 3 coordinates each)
+    // and, per cell vertex, its slot among them.
+    std::map<unsigned int, std::vector<double>>                 requests;
+    std::map<types::global_dof_index, std::pair<unsigned, unsigned>> asked;
     for (const unsigned int c : shown)
       {
         const auto &cell     = table.cells[c];
         const auto  dof_cell = grid.dof_cell(cell);
         for (unsigned int v = 0; v < per_cell; ++v)
           {
-            const auto [entry, added] =
-              number.emplace(cell->vertex_index(v), number.size());
-            piece.cell_vertices.push_back(entry->second);
-            if (!added)
-              continue;
-            for (unsigned int d = 0; d < 3; ++d)
-              piece.location.push_back(d < dim ? cell->vertex(v)[d] : 0.);
-            for (unsigned int d = 0; d < width; ++d)
+            std::array<types::global_dof_index, dim> dofs;
+            for (unsigned int d = 0; d < dim; ++d)
+              dofs[d] = dof_cell->vertex_dof_index(v, d);
+            std::array<double, 3> x = {{0, 0, 0}};
+            for (unsigned int d = 0; d < dim; ++d)
+              x[d] = cell->vertex(v)[d];
+            const unsigned int rank = shared ? owner(dofs[0]) : this_rank;
+            if (rank == this_rank)
               {
-                const bool in = d < dim;
-                const auto i  = in ? dof_cell->vertex_dof_index(v, d) : 0;
-                node_fields[0].values.push_back(in ? velocity(i) : 0.);
+                piece.cell_vertices.push_back(add_node(dofs.data(), x.data()));
+                piece.cell_vertex_ranks.push_back(rank);
+                continue;
               }
-            // The lumped mass is the same in each component's dof: a scalar.
-            node_fields[1].values.push_back(
-              mass(dof_cell->vertex_dof_index(v, 0)));
+            auto &list             = requests[rank];
+            const auto [entry, added] = asked.emplace(
+              dofs[0],
+              std::make_pair(rank,
+                             static_cast<unsigned>(list.size() / (dim + 3))));
+            if (added)
+              {
+                list.insert(list.end(), dofs.begin(), dofs.end());
+                list.insert(list.end(), x.begin(), x.end());
+              }
+            piece.cell_vertices.push_back(entry->second.second);
+            piece.cell_vertex_ranks.push_back(rank);
           }
         cell_fields[0].values.push_back(grid.refinement_level(cell));
         cell_fields[1].values.push_back(cell->subdomain_id());
@@ -304,6 +352,29 @@ namespace impm
                 0.);
           }
       }
+    piece.vertices_across_ranks = shared;
+    if (shared)
+      {
+        // The owners add the vertices asked for (after their own) and
+        // answer with their numbers; every rank takes part.
+        std::map<unsigned int, std::vector<double>> answers;
+        for (const auto &[rank, list] :
+             Utilities::MPI::some_to_some(communicator, requests))
+          for (std::size_t i = 0; i < list.size(); i += dim + 3)
+            {
+              std::array<types::global_dof_index, dim> dofs;
+              for (unsigned int d = 0; d < dim; ++d)
+                dofs[d] = static_cast<types::global_dof_index>(list[i + d]);
+              answers[rank].push_back(add_node(dofs.data(), &list[i + dim]));
+            }
+        const auto numbers = Utilities::MPI::some_to_some(communicator, answers);
+        for (std::size_t i = 0; i < piece.cell_vertices.size(); ++i)
+          if (piece.cell_vertex_ranks[i] != this_rank)
+            piece.cell_vertices[i] = static_cast<unsigned int>(
+              numbers.at(piece.cell_vertex_ranks[i])[piece.cell_vertices[i]]);
+      }
+    else
+      piece.cell_vertex_ranks.clear();
     return piece;
   }
 

@@ -61,6 +61,11 @@ namespace impm
       std::vector<float> location;
       /// nodes_per_cell node numbers per cell, in deal.II's vertex order.
       std::vector<unsigned int> cell_vertices;
+      /// With vertices written by other ranks (on every rank alike: the
+      /// node offsets are gathered): per entry of cell_vertices the rank
+      /// whose nodes it numbers; else all are this rank's.
+      bool                      vertices_across_ranks = false;
+      std::vector<unsigned int> cell_vertex_ranks;
       unsigned int              nodes_per_cell = 1;
       std::vector<VTU::Field>   node_fields, cell_fields;
       /// With an Int64 node field named "id" after the others (on every

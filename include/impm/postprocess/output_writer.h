@@ -104,14 +104,16 @@ namespace impm
                const LevelSet<dim>       *level_set,
                const std::vector<double> *pressure);
     /// The grid frame's piece of the cells @p shown (active cell indices);
-    /// @p mass is the ghosted nodal mass.
+    /// @p mass is the ghosted nodal mass. For @p one_file (HDF5) every
+    /// vertex is written by one rank only (collective).
     HDF5::Piece
     grid_piece(const BackgroundGrid<dim>               &grid,
                const ExplicitMPM<dim>                  &mpm,
                const typename ExplicitMPM<dim>::Vector &mass,
                const std::vector<unsigned int>         &shown,
                const LevelSet<dim>                     *level_set,
-               const std::vector<double>               *pressure) const;
+               const std::vector<double>               *pressure,
+               const bool                               one_file) const;
 
     std::string                                 directory;
     MPI_Comm                                    communicator;
