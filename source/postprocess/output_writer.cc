@@ -295,17 +295,24 @@ namespace impm
     if (shared)
       ranges = Utilities::MPI::all_gather(communicator,
                                           mass.get_partitioner()->local_range());
+    // The last rank whose range starts at or before the dof (ranks without
+    // dofs have empty ranges and are passed over).
     const auto owner = [&](const types::global_dof_index dof) {
-      for (unsigned int r = 0; r < ranges.size(); ++r)
-        if (dof >= ranges[r].first && dof < ranges[r].second)
-          return r;
-      Assert(false, ExcInternalError());
-      return this_rank;
+      const auto after = std::upper_bound(
+        ranges.begin(),
+        ranges.end(),
+        dof,
+        [](const types::global_dof_index d, const auto &range) {
+          return d < range.first;
+        });
+      Assert(after != ranges.begin() && dof < (after - 1)->second,
+             ExcInternalError());
+      return static_cast<unsigned int>(after - ranges.begin() - 1);
     };
-    // Per owner: the vertices asked for (dim dofs and 3 coordinates each)
-    // and, per cell vertex, its slot among them.
-    std::map<unsigned int, std::vector<double>>                 requests;
-    std::map<types::global_dof_index, std::pair<unsigned, unsigned>> asked;
+    // Per owner: the vertices asked for (dim dofs and 3 coordinates each);
+    // per vertex asked for, its slot in its owner's list.
+    std::map<unsigned int, std::vector<double>>  requests;
+    std::map<types::global_dof_index, unsigned> asked;
     for (const unsigned int c : shown)
       {
         const auto &cell     = table.cells[c];
@@ -319,24 +326,22 @@ namespace impm
             for (unsigned int d = 0; d < dim; ++d)
               x[d] = cell->vertex(v)[d];
             const unsigned int rank = shared ? owner(dofs[0]) : this_rank;
+            if (shared)
+              piece.cell_vertex_ranks.push_back(rank);
             if (rank == this_rank)
               {
                 piece.cell_vertices.push_back(add_node(dofs.data(), x.data()));
-                piece.cell_vertex_ranks.push_back(rank);
                 continue;
               }
-            auto &list             = requests[rank];
+            auto &list                = requests[rank];
             const auto [entry, added] = asked.emplace(
-              dofs[0],
-              std::make_pair(rank,
-                             static_cast<unsigned>(list.size() / (dim + 3))));
+              dofs[0], static_cast<unsigned>(list.size() / (dim + 3)));
             if (added)
               {
                 list.insert(list.end(), dofs.begin(), dofs.end());
                 list.insert(list.end(), x.begin(), x.end());
               }
-            piece.cell_vertices.push_back(entry->second.second);
-            piece.cell_vertex_ranks.push_back(rank);
+            piece.cell_vertices.push_back(entry->second);
           }
         cell_fields[0].values.push_back(grid.refinement_level(cell));
         cell_fields[1].values.push_back(cell->subdomain_id());
@@ -373,8 +378,6 @@ namespace impm
             piece.cell_vertices[i] = static_cast<unsigned int>(
               numbers.at(piece.cell_vertex_ranks[i])[piece.cell_vertices[i]]);
       }
-    else
-      piece.cell_vertex_ranks.clear();
     return piece;
   }
 
