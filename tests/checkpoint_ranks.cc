@@ -70,61 +70,6 @@ subsection Postprocess
 end
 )";
 
-  std::string
-  with(const std::string &prm,
-       const double       end_time,
-       const unsigned int interval,
-       const bool         resume)
-  {
-    return prm + "set End time = " + Utilities::to_string(end_time, 17) +
-           "\nsubsection Checkpoint\n  set Interval = " +
-           std::to_string(interval) +
-           "\n  set Resume = " + (resume ? "true" : "false") + "\nend\n";
-  }
-
-  /// The statistics rows of a run on @p comm (empty on the ranks outside).
-  std::vector<std::vector<double>>
-  run(const std::string        &prm,
-      const std::string        &folder,
-      MPI_Comm                  comm,
-      std::vector<std::string> &columns)
-  {
-    if (comm == MPI_COMM_NULL)
-      return {};
-    ParameterHandler parameters;
-    impm::Simulator<2>::declare_parameters(parameters);
-    parameters.parse_input_from_string(prm);
-    parameters.set("Output directory", folder);
-    std::ostringstream progress;
-    impm::Simulator<2> sim(parameters, ".", comm, progress);
-    sim.run();
-    columns = sim.get_statistics().columns();
-    return sim.get_statistics().rows();
-  }
-
-  double
-  difference(const std::vector<std::vector<double>> &a,
-             const std::vector<std::vector<double>> &b,
-             const std::vector<std::string>         &columns)
-  {
-    if (a.size() != b.size())
-      return std::numeric_limits<double>::infinity();
-    double worst = 0;
-    for (unsigned int c = 0; c < columns.size(); ++c)
-      {
-        if (columns[c] == "wall_time")
-          continue;
-        double scale = 0, diff = 0;
-        for (unsigned int r = 0; r < a.size(); ++r)
-          {
-            scale = std::max(scale, std::abs(a[r][c]));
-            diff  = std::max(diff, std::abs(a[r][c] - b[r][c]));
-          }
-        worst = std::max(worst, scale > 0 ? diff / scale : diff);
-      }
-    return worst;
-  }
-
   void
   check(const std::string &name,
         const std::string &prm,
@@ -139,9 +84,9 @@ end
     MPI_Comm_split(MPI_COMM_WORLD, root ? 0 : MPI_UNDEFINED, 0, &one);
     std::vector<std::string> columns;
 
-    const auto ref_1 = run(with(prm, T, k, false), name + "_1", one, columns);
+    const auto ref_1 = run_on(with_checkpoint(prm, T, k, false), name + "_1", one, columns);
     const auto ref_2 =
-      run(with(prm, T, k, false), name + "_2", MPI_COMM_WORLD, columns);
+      run_on(with_checkpoint(prm, T, k, false), name + "_2", MPI_COMM_WORLD, columns);
     MPI_Barrier(MPI_COMM_WORLD);
 
     // The newest checkpoint of a run to T1 may be that of its last step,
@@ -152,15 +97,15 @@ end
       MPI_Barrier(MPI_COMM_WORLD);
     };
     // Written on one rank, resumed on two.
-    run(with(prm, T1, k, false), name + "_1to2", one, columns);
+    run_on(with_checkpoint(prm, T1, k, false), name + "_1to2", one, columns);
     drop_newest(name + "_1to2");
     const auto resumed_2 =
-      run(with(prm, T, k, true), name + "_1to2", MPI_COMM_WORLD, columns);
+      run_on(with_checkpoint(prm, T, k, true), name + "_1to2", MPI_COMM_WORLD, columns);
     // Written on two ranks, resumed on one.
-    run(with(prm, T1, k, false), name + "_2to1", MPI_COMM_WORLD, columns);
+    run_on(with_checkpoint(prm, T1, k, false), name + "_2to1", MPI_COMM_WORLD, columns);
     drop_newest(name + "_2to1");
     const auto resumed_1 =
-      run(with(prm, T, k, true), name + "_2to1", one, columns);
+      run_on(with_checkpoint(prm, T, k, true), name + "_2to1", one, columns);
     MPI_Barrier(MPI_COMM_WORLD);
 
     if (root)
@@ -168,18 +113,18 @@ end
         deallog << "bound " << bound << " on the largest relative difference"
                 << std::endl;
         deallog << "uninterrupted, 1 rank against 2: "
-                << yes_no(difference(ref_1, ref_2, columns) <= bound)
+                << yes_no(largest_relative_difference(ref_1, ref_2, columns) <= bound)
                 << std::endl;
         deallog << "checkpoint on 1 rank, resumed on 2, against 1 rank: "
-                << yes_no(difference(ref_1, resumed_2, columns) <= bound)
+                << yes_no(largest_relative_difference(ref_1, resumed_2, columns) <= bound)
                 << std::endl;
         deallog << "checkpoint on 2 ranks, resumed on 1, against 2 ranks: "
-                << yes_no(difference(ref_2, resumed_1, columns) <= bound)
+                << yes_no(largest_relative_difference(ref_2, resumed_1, columns) <= bound)
                 << std::endl;
         std::cout << name << ": 1 vs 2 ranks "
-                  << difference(ref_1, ref_2, columns) << ", 1->2 "
-                  << difference(ref_1, resumed_2, columns) << ", 2->1 "
-                  << difference(ref_2, resumed_1, columns) << std::endl;
+                  << largest_relative_difference(ref_1, ref_2, columns) << ", 1->2 "
+                  << largest_relative_difference(ref_1, resumed_2, columns) << ", 2->1 "
+                  << largest_relative_difference(ref_2, resumed_1, columns) << std::endl;
         MPI_Comm_free(&one);
       }
     deallog.pop();

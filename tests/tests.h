@@ -9,10 +9,14 @@
 
 #include <impm/core/simulator.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 using namespace dealii;
 
@@ -89,4 +93,70 @@ inline const char *
 yes_no(const bool b)
 {
   return b ? "true" : "false";
+}
+
+/// @p prm ending at @p end_time with a checkpoint every @p interval steps,
+/// resumed from the folder's newest checkpoint if @p resume.
+inline std::string
+with_checkpoint(const std::string &prm,
+                const double       end_time,
+                const unsigned int interval,
+                const bool         resume)
+{
+  return prm + "set End time = " + Utilities::to_string(end_time, 17) +
+         "\nsubsection Checkpoint\n  set Interval = " +
+         std::to_string(interval) +
+         "\n  set Resume = " + (resume ? "true" : "false") + "\nend\n";
+}
+
+/// The statistics rows of a run of @p prm on @p comm (output in @p folder;
+/// nothing on the ranks outside @p comm, MPI_COMM_NULL). @p columns gets
+/// the statistics' column names, @p progress (if given) what the run printed.
+template <int dim = 2>
+std::vector<std::vector<double>>
+run_on(const std::string        &prm,
+       const std::string        &folder,
+       MPI_Comm                  comm,
+       std::vector<std::string> &columns,
+       std::string              *progress = nullptr)
+{
+  if (comm == MPI_COMM_NULL)
+    return {};
+  ParameterHandler parameters;
+  impm::Simulator<dim>::declare_parameters(parameters);
+  parameters.parse_input_from_string(prm);
+  parameters.set("Output directory", folder);
+  std::ostringstream printed;
+  impm::Simulator<dim> sim(parameters, ".", comm, printed);
+  sim.run();
+  if (progress != nullptr)
+    *progress = printed.str();
+  columns = sim.get_statistics().columns();
+  return sim.get_statistics().rows();
+}
+
+/// The largest difference between two runs' statistics over every column but
+/// wall_time, relative to the column's largest magnitude in @p a (absolute
+/// where that is 0); infinite if the runs have different numbers of rows.
+inline double
+largest_relative_difference(const std::vector<std::vector<double>> &a,
+                            const std::vector<std::vector<double>> &b,
+                            const std::vector<std::string>         &columns)
+{
+  if (a.size() != b.size())
+    return std::numeric_limits<double>::infinity();
+  double worst = 0;
+  for (unsigned int c = 0; c < columns.size(); ++c)
+    {
+      if (columns[c] == "wall_time")
+        continue;
+      double scale = 0, diff = 0;
+      for (unsigned int r = 0; r < a.size(); ++r)
+        {
+          scale = std::max(scale, std::abs(a[r][c]));
+          diff  = std::max(diff, std::abs(a[r][c] - b[r][c]));
+        }
+      worst = std::max(worst, scale > 0 ? diff / scale : diff);
+    }
+  return worst;
 }
