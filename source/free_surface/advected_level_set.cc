@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 
 namespace impm
 {
@@ -99,95 +98,6 @@ namespace impm
     phi_previous.assign(n, 0.);
     subcell_distance.assign(n, 0.);
     next_to_surface.assign(n, 0);
-
-    // The exchange pattern: each ghost learns its owner's index once (by
-    // CellTable's exchange), and tells the owner which cells to send.
-    communicator = table.communicator;
-    send_ranks.clear();
-    receive_ranks.clear();
-    send_cells.clear();
-    receive_cells.clear();
-    requests.clear();
-    if (Utilities::MPI::n_mpi_processes(communicator) == 1)
-      return;
-    std::vector<int> owner_index(n, -1);
-    for (const unsigned int c : table.owned_cells)
-      owner_index[c] = c;
-    table.exchange_to_ghosts(owner_index);
-    std::map<unsigned int, std::vector<unsigned int>> wanted, ghosts;
-    for (unsigned int c = 0; c < n; ++c)
-      if (table.relevant[c] && !table.owned[c])
-        {
-          const unsigned int owner = table.cells[c]->subdomain_id();
-          wanted[owner].push_back(owner_index[c]);
-          ghosts[owner].push_back(c);
-        }
-    for (auto &[rank, cells] :
-         Utilities::MPI::some_to_some(communicator, wanted))
-      {
-        send_ranks.push_back(rank);
-        send_cells.push_back(std::move(cells));
-      }
-    for (auto &[rank, cells] : ghosts)
-      {
-        receive_ranks.push_back(rank);
-        receive_cells.push_back(std::move(cells));
-      }
-    send_buffers.resize(send_cells.size());
-    for (unsigned int i = 0; i < send_cells.size(); ++i)
-      send_buffers[i].resize(2 * dim * send_cells[i].size());
-    receive_buffers.resize(receive_cells.size());
-    for (unsigned int i = 0; i < receive_cells.size(); ++i)
-      receive_buffers[i].resize(2 * dim * receive_cells[i].size());
-    requests.resize(send_cells.size() + receive_cells.size());
-  }
-
-  template <int dim>
-  void
-  AdvectedLevelSet<dim>::exchange(std::vector<double> &data,
-                                  const unsigned int   block) const
-  {
-    if (requests.empty())
-      return;
-    // A tag of its own; the messages of one call are all received before
-    // it returns, so consecutive calls cannot mix.
-    constexpr int tag = 4271;
-    for (unsigned int i = 0; i < receive_ranks.size(); ++i)
-      {
-        const int ierr = MPI_Irecv(receive_buffers[i].data(),
-                                   block * receive_cells[i].size(),
-                                   MPI_DOUBLE,
-                                   receive_ranks[i],
-                                   tag,
-                                   communicator,
-                                   &requests[i]);
-        AssertThrowMPI(ierr);
-      }
-    for (unsigned int i = 0; i < send_ranks.size(); ++i)
-      {
-        double *buffer = send_buffers[i].data();
-        for (const unsigned int c : send_cells[i])
-          for (unsigned int j = 0; j < block; ++j)
-            *buffer++ = data[block * c + j];
-        const int ierr = MPI_Isend(send_buffers[i].data(),
-                                   block * send_cells[i].size(),
-                                   MPI_DOUBLE,
-                                   send_ranks[i],
-                                   tag,
-                                   communicator,
-                                   &requests[receive_ranks.size() + i]);
-        AssertThrowMPI(ierr);
-      }
-    const int ierr =
-      MPI_Waitall(requests.size(), requests.data(), MPI_STATUSES_IGNORE);
-    AssertThrowMPI(ierr);
-    for (unsigned int i = 0; i < receive_ranks.size(); ++i)
-      {
-        const double *buffer = receive_buffers[i].data();
-        for (const unsigned int c : receive_cells[i])
-          for (unsigned int j = 0; j < block; ++j)
-            data[block * c + j] = *buffer++;
-      }
   }
 
   template <int dim>
@@ -236,7 +146,7 @@ namespace impm
             differences[k]        = lo >= 0 ? (phi[c] - phi[lo]) * ih : 0.;
             differences[k + 1]    = up >= 0 ? (phi[up] - phi[c]) * ih : 0.;
           }
-      exchange(differences, 2 * dim);
+      table.exchange_to_ghosts(differences, 2 * dim);
       for (const unsigned int c : table.owned_cells)
         {
           double dphi_dt = 0;
@@ -267,7 +177,7 @@ namespace impm
             }
           phi[c] = a * phi_start[c] + (1 - a) * (phi[c] + dt_sub * dphi_dt);
         }
-      exchange(phi, 1);
+      table.exchange_to_ghosts(phi);
     };
 
     for (unsigned int step = 0; step < n_substeps; ++step)
@@ -363,7 +273,7 @@ namespace impm
               }
             phi[c] = old[c] - dtau * s * (std::sqrt(g2) - 1);
           }
-        exchange(phi, 1);
+        table.exchange_to_ghosts(phi);
       }
   }
 

@@ -6,6 +6,8 @@
 #include <impm/grid/cell_table.h>
 
 #include <algorithm>
+#include <cstring>
+#include <map>
 
 namespace impm
 {
@@ -329,45 +331,140 @@ namespace impm
   }
 
   template <int dim>
-  template <typename T>
   void
-  CellTable<dim>::exchange_to_ghosts(std::vector<T> &data) const
+  CellTable<dim>::update_ghost_exchange() const
   {
-    const auto *parallel_tria =
-      dynamic_cast<const parallel::TriangulationBase<dim> *>(triangulation);
-    if (parallel_tria == nullptr ||
-        Utilities::MPI::n_mpi_processes(parallel_tria->get_communicator()) == 1)
+    GhostExchange &x = ghost_exchange;
+    if (x.generation == generation)
       return;
+    x = GhostExchange();
+    x.generation = generation;
+    // Each ghost learns its owner's index once (deal.II's exchange), and
+    // tells the owner which cells to send, in that order. All ghost cells,
+    // solid ones too, as deal.II's exchange does.
+    const unsigned int n = n_cells();
+    std::vector<int>   owner_index(n, -1);
+    for (unsigned int c = 0; c < n; ++c)
+      if (cells[c]->is_locally_owned())
+        owner_index[c] = c;
     using cell_iterator = typename Triangulation<dim>::active_cell_iterator;
-    GridTools::exchange_cell_data_to_ghosts<T, Triangulation<dim>>(
+    GridTools::exchange_cell_data_to_ghosts<int, Triangulation<dim>>(
       *triangulation,
       [&](const cell_iterator &cell) {
-        return std_cxx17::optional<T>(data[cell->active_cell_index()]);
+        return std_cxx17::optional<int>(owner_index[cell->active_cell_index()]);
       },
-      [&](const cell_iterator &cell, const T &value) {
-        data[cell->active_cell_index()] = value;
+      [&](const cell_iterator &cell, const int &value) {
+        owner_index[cell->active_cell_index()] = value;
       });
+    std::map<unsigned int, std::vector<unsigned int>> wanted, ghosts;
+    for (unsigned int c = 0; c < n; ++c)
+      if (cells[c]->is_ghost())
+        {
+          const unsigned int owner = cells[c]->subdomain_id();
+          wanted[owner].push_back(owner_index[c]);
+          ghosts[owner].push_back(c);
+        }
+    for (auto &[rank, asked] : Utilities::MPI::some_to_some(communicator, wanted))
+      {
+        x.send_ranks.push_back(rank);
+        x.send_cells.push_back(std::move(asked));
+      }
+    for (auto &[rank, mine] : ghosts)
+      {
+        x.receive_ranks.push_back(rank);
+        x.receive_cells.push_back(std::move(mine));
+      }
+    x.send_buffers.resize(x.send_cells.size());
+    x.receive_buffers.resize(x.receive_cells.size());
+    x.requests.resize(x.send_cells.size() + x.receive_cells.size());
+  }
+
+  template <int dim>
+  template <typename T>
+  void
+  CellTable<dim>::exchange_to_ghosts(std::vector<T>    &data,
+                                     const unsigned int block) const
+  {
+    if (Utilities::MPI::n_mpi_processes(communicator) == 1)
+      return;
+    update_ghost_exchange();
+    GhostExchange &x = ghost_exchange;
+    // A tag of its own; the messages of one call are all received before
+    // it returns, so consecutive calls cannot mix.
+    constexpr int     tag   = 4271;
+    const std::size_t bytes = block * sizeof(T);
+    for (unsigned int i = 0; i < x.receive_ranks.size(); ++i)
+      {
+        x.receive_buffers[i].resize(bytes * x.receive_cells[i].size());
+        const int ierr = MPI_Irecv(x.receive_buffers[i].data(),
+                                   x.receive_buffers[i].size(),
+                                   MPI_BYTE,
+                                   x.receive_ranks[i],
+                                   tag,
+                                   communicator,
+                                   &x.requests[i]);
+        AssertThrowMPI(ierr);
+      }
+    for (unsigned int i = 0; i < x.send_ranks.size(); ++i)
+      {
+        x.send_buffers[i].resize(bytes * x.send_cells[i].size());
+        char *buffer = x.send_buffers[i].data();
+        for (const unsigned int c : x.send_cells[i])
+          {
+            std::memcpy(buffer, &data[block * c], bytes);
+            buffer += bytes;
+          }
+        const int ierr = MPI_Isend(x.send_buffers[i].data(),
+                                   x.send_buffers[i].size(),
+                                   MPI_BYTE,
+                                   x.send_ranks[i],
+                                   tag,
+                                   communicator,
+                                   &x.requests[x.receive_ranks.size() + i]);
+        AssertThrowMPI(ierr);
+      }
+    const int ierr =
+      MPI_Waitall(x.requests.size(), x.requests.data(), MPI_STATUSES_IGNORE);
+    AssertThrowMPI(ierr);
+    for (unsigned int i = 0; i < x.receive_ranks.size(); ++i)
+      {
+        const char *buffer = x.receive_buffers[i].data();
+        for (const unsigned int c : x.receive_cells[i])
+          {
+            std::memcpy(&data[block * c], buffer, bytes);
+            buffer += bytes;
+          }
+      }
   }
 
   template class CellTable<1>;
   template class CellTable<2>;
   template class CellTable<3>;
   template void
-  CellTable<1>::exchange_to_ghosts(std::vector<double> &) const;
+  CellTable<1>::exchange_to_ghosts(std::vector<double> &,
+                                    const unsigned int) const;
   template void
-  CellTable<2>::exchange_to_ghosts(std::vector<double> &) const;
+  CellTable<2>::exchange_to_ghosts(std::vector<double> &,
+                                    const unsigned int) const;
   template void
-  CellTable<3>::exchange_to_ghosts(std::vector<double> &) const;
+  CellTable<3>::exchange_to_ghosts(std::vector<double> &,
+                                    const unsigned int) const;
   template void
-  CellTable<1>::exchange_to_ghosts(std::vector<int> &) const;
+  CellTable<1>::exchange_to_ghosts(std::vector<int> &,
+                                    const unsigned int) const;
   template void
-  CellTable<2>::exchange_to_ghosts(std::vector<int> &) const;
+  CellTable<2>::exchange_to_ghosts(std::vector<int> &,
+                                    const unsigned int) const;
   template void
-  CellTable<3>::exchange_to_ghosts(std::vector<int> &) const;
+  CellTable<3>::exchange_to_ghosts(std::vector<int> &,
+                                    const unsigned int) const;
   template void
-  CellTable<1>::exchange_to_ghosts(std::vector<unsigned char> &) const;
+  CellTable<1>::exchange_to_ghosts(std::vector<unsigned char> &,
+                                    const unsigned int) const;
   template void
-  CellTable<2>::exchange_to_ghosts(std::vector<unsigned char> &) const;
+  CellTable<2>::exchange_to_ghosts(std::vector<unsigned char> &,
+                                    const unsigned int) const;
   template void
-  CellTable<3>::exchange_to_ghosts(std::vector<unsigned char> &) const;
+  CellTable<3>::exchange_to_ghosts(std::vector<unsigned char> &,
+                                    const unsigned int) const;
 } // namespace impm

@@ -49,8 +49,8 @@ namespace impm
    * At the boundary of the domain phi is extended by constant
    * extrapolation (the differences across a boundary face are zero).
    *
-   * The neighbour lists and the ghost exchange pattern are cached for the
-   * table's address, generation and size; the work arrays are kept between
+   * The neighbour lists are cached for the table's address, generation and
+   * size (the ghost exchange is the table's); the work arrays are kept between
    * calls.
    */
   template <int dim>
@@ -92,15 +92,9 @@ namespace impm
     static constexpr double dtau_over_h = 0.5;
 
   private:
-    /// Rebuilds the neighbour lists and the exchange pattern when @p table
-    /// changed. Collective.
+    /// Rebuilds the neighbour lists when @p table changed. Collective.
     void
     update_cache(const CellTable<dim> &table) const;
-
-    /// Copies the owners' values of @p data (@p block entries per cell)
-    /// onto the ghost cells.
-    void
-    exchange(std::vector<double> &data, const unsigned int block) const;
 
     mutable const CellTable<dim> *cached_table      = nullptr;
     mutable unsigned int          cached_generation = 0;
@@ -112,19 +106,6 @@ namespace impm
     mutable std::vector<double> inverse_h;
     /// The smallest cell edge over all ranks.
     mutable double h_min = 0;
-
-    /// The ghost exchange: per neighbouring rank the owned cells it needs
-    /// and the ghost cells it owns (both in the order of the owner's
-    /// indices), and the message buffers. CellTable::exchange_to_ghosts
-    /// finds the cells by their CellId at every call: with it (one call per
-    /// direction and side) advect() took 100-250 ns per cell on two ranks,
-    /// four to seven times its time on one; with this pattern, built once
-    /// per table generation, 14-23 ns.
-    mutable MPI_Comm                               communicator = MPI_COMM_SELF;
-    mutable std::vector<int>                       send_ranks, receive_ranks;
-    mutable std::vector<std::vector<unsigned int>> send_cells, receive_cells;
-    mutable std::vector<std::vector<double>> send_buffers, receive_buffers;
-    mutable std::vector<MPI_Request>         requests;
 
     /// Work arrays: the differences across the 2 dim faces (index
     /// 2 (c dim + d) + upper), phi at the start of the step, and

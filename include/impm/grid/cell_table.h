@@ -112,10 +112,20 @@ namespace impm
     int
     find_near(const unsigned int c, const Point<dim> &p) const;
 
-    /// Copies the owners' values of @p data onto the ghost cells.
+    /**
+     * Copies the owners' values of @p data (@p block entries per cell,
+     * those of cell c at block c .. block c + block - 1) onto the ghost
+     * cells. Collective. Point-to-point messages to the neighbouring ranks
+     * along a pattern built at the first call after a rebuild
+     * (doc/adaptivity_and_parallel.md, "Ghosts"): deal.II's
+     * GridTools::exchange_cell_data_to_ghosts finds the cells by their
+     * CellId and visits every cell of the grid in every call, which made
+     * the level set's fixed-point iteration four times slower on two
+     * ranks than on one.
+     */
     template <typename T>
     void
-    exchange_to_ghosts(std::vector<T> &data) const;
+    exchange_to_ghosts(std::vector<T> &data, const unsigned int block = 1) const;
 
     std::vector<typename Triangulation<dim>::active_cell_iterator> cells;
     std::vector<Point<dim>>                                        centres;
@@ -162,5 +172,25 @@ namespace impm
     std::vector<unsigned int>   vertex_neighbors;
     std::vector<unsigned int>   contact_start;
     std::vector<unsigned int>   contacts;
+
+    /// The ghost exchange of exchange_to_ghosts(): per neighbouring rank
+    /// the owned cells it needs and the ghost cells it owns, both in the
+    /// order of the owner's indices, and the message buffers.
+    struct GhostExchange
+    {
+      /// The table generation it was built for (0: none).
+      unsigned int                           generation = 0;
+      std::vector<int>                       send_ranks, receive_ranks;
+      std::vector<std::vector<unsigned int>> send_cells, receive_cells;
+      std::vector<std::vector<char>>         send_buffers, receive_buffers;
+      std::vector<MPI_Request>               requests;
+    };
+    mutable GhostExchange ghost_exchange;
+
+    /// Builds ghost_exchange for this generation of the table (collective:
+    /// every rank's table changes with the grid, so every rank calls it at
+    /// the same exchange).
+    void
+    update_ghost_exchange() const;
   };
 } // namespace impm
