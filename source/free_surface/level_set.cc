@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace impm
@@ -91,8 +92,28 @@ namespace impm
   {
     using Props               = ParticleProperties<dim>;
     constexpr double infinity = std::numeric_limits<double>::infinity();
-    if (Utilities::MPI::n_mpi_processes(table.communicator) > 1)
-      points.handler.exchange_ghost_particles();
+    const bool       parallel =
+      Utilities::MPI::n_mpi_processes(table.communicator) > 1;
+    // A point's domain: its centre and half-length.
+    const auto domain_of = [](const auto &particle) {
+      return PointDomain{particle.get_location(),
+                         0.5 * edge_of_volume<dim>(
+                                 particle.get_properties()[Props::volume])};
+    };
+    // The domains of the points in the ghost cells, from their owners.
+    if (parallel)
+      table.exchange_bytes_to_ghosts(
+        [&](const unsigned int c, std::vector<char> &buffer) {
+          for (const auto &particle :
+               points.handler.particles_in_cell(table.cells[c]))
+            {
+              const PointDomain p = domain_of(particle);
+              const char *bytes = reinterpret_cast<const char *>(&p);
+              buffer.insert(buffer.end(), bytes, bytes + sizeof(p));
+            }
+        },
+        ghost_domain_start,
+        ghost_domains);
 
     // 1. Distance from the centres to the union of the particle domains,
     //    over the points of each cell and its vertex neighbours.
@@ -116,24 +137,38 @@ namespace impm
           d[k] = infinity;
       }
     std::vector<unsigned int> near; // the cells with d: the first layer
-    for (const unsigned int k : points.occupied_cells(/*with_ghosts=*/true))
+    const auto add_domain = [&](const unsigned int k, const PointDomain &p) {
+      for (auto c = table.vertex_neighbors_begin(k);
+           c != table.vertex_neighbors_end(k);
+           ++c)
+        d[*c] = std::min(d[*c],
+                         distance_to_box(table.centres[*c], p.centre, p.half_length));
+    };
+    for (const unsigned int k : points.occupied_cells())
       {
         near.insert(near.end(),
                     table.vertex_neighbors_begin(k),
                     table.vertex_neighbors_end(k));
         for (const auto &particle :
              points.handler.particles_in_cell(table.cells[k]))
-          {
-            const Point<dim> x = particle.get_location();
-            const double     l =
-              0.5 *
-              edge_of_volume<dim>(particle.get_properties()[Props::volume]);
-            for (auto c = table.vertex_neighbors_begin(k);
-                 c != table.vertex_neighbors_end(k);
-                 ++c)
-              d[*c] = std::min(d[*c], distance_to_box(table.centres[*c], x, l));
-          }
+          add_domain(k, domain_of(particle));
       }
+    if (parallel)
+      for (const unsigned int k : table.ghost_cells)
+        if (ghost_domain_start[k + 1] > ghost_domain_start[k])
+          {
+            near.insert(near.end(),
+                        table.vertex_neighbors_begin(k),
+                        table.vertex_neighbors_end(k));
+            for (std::size_t b = ghost_domain_start[k];
+                 b < ghost_domain_start[k + 1];
+                 b += sizeof(PointDomain))
+              {
+                PointDomain p;
+                std::memcpy(&p, ghost_domains.data() + b, sizeof(p));
+                add_domain(k, p);
+              }
+          }
     // A ghost cell's owner knows all points around it, this rank only
     // those of its ghost cells: the ghosts take their owners' d, which adds
     // the ghost cells next to the other ranks' points (and their
@@ -156,8 +191,6 @@ namespace impm
     };
     for (const unsigned int k : near)
       add(k, 1);
-    const bool parallel =
-      Utilities::MPI::n_mpi_processes(table.communicator) > 1;
     for (unsigned char l = 2; l <= n_layers; ++l)
       {
         const std::size_t previous = region.size();

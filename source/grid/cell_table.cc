@@ -6,6 +6,7 @@
 #include <impm/grid/cell_table.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <map>
 
@@ -435,6 +436,91 @@ namespace impm
             buffer += bytes;
           }
       }
+  }
+
+  template <int dim>
+  void
+  CellTable<dim>::exchange_bytes_to_ghosts(
+    const std::function<void(unsigned int, std::vector<char> &)> &pack,
+    std::vector<std::size_t>                                     &start,
+    std::vector<char>                                            &received) const
+  {
+    const unsigned int n = n_cells();
+    start.assign(n + 1, 0);
+    received.clear();
+    if (Utilities::MPI::n_mpi_processes(communicator) == 1)
+      return;
+    update_ghost_exchange();
+    GhostExchange &x = ghost_exchange;
+    // A message per neighbouring rank: the byte count of each of its cells
+    // (in the order it asked for them), then their bytes.
+    constexpr int tag = 4272;
+    using Count       = std::uint64_t;
+    for (unsigned int i = 0; i < x.send_ranks.size(); ++i)
+      {
+        std::vector<char> &buffer = x.send_buffers[i];
+        const std::size_t  header = sizeof(Count) * x.send_cells[i].size();
+        buffer.assign(header, 0);
+        for (unsigned int j = 0; j < x.send_cells[i].size(); ++j)
+          {
+            const std::size_t before = buffer.size();
+            pack(x.send_cells[i][j], buffer);
+            const Count count = buffer.size() - before;
+            std::memcpy(buffer.data() + sizeof(Count) * j, &count, sizeof(Count));
+          }
+        const int ierr = MPI_Isend(buffer.data(),
+                                   buffer.size(),
+                                   MPI_BYTE,
+                                   x.send_ranks[i],
+                                   tag,
+                                   communicator,
+                                   &x.requests[i]);
+        AssertThrowMPI(ierr);
+      }
+    for (unsigned int i = 0; i < x.receive_ranks.size(); ++i)
+      {
+        MPI_Status status;
+        int        ierr = MPI_Probe(x.receive_ranks[i], tag, communicator, &status);
+        AssertThrowMPI(ierr);
+        int size = 0;
+        ierr     = MPI_Get_count(&status, MPI_BYTE, &size);
+        AssertThrowMPI(ierr);
+        x.receive_buffers[i].resize(size);
+        ierr = MPI_Recv(x.receive_buffers[i].data(),
+                        size,
+                        MPI_BYTE,
+                        x.receive_ranks[i],
+                        tag,
+                        communicator,
+                        MPI_STATUS_IGNORE);
+        AssertThrowMPI(ierr);
+        for (unsigned int j = 0; j < x.receive_cells[i].size(); ++j)
+          {
+            Count count;
+            std::memcpy(&count,
+                        x.receive_buffers[i].data() + sizeof(Count) * j,
+                        sizeof(Count));
+            start[x.receive_cells[i][j] + 1] = count;
+          }
+      }
+    for (unsigned int c = 0; c < n; ++c)
+      start[c + 1] += start[c];
+    received.resize(start[n]);
+    for (unsigned int i = 0; i < x.receive_ranks.size(); ++i)
+      {
+        const char *payload = x.receive_buffers[i].data() +
+                              sizeof(Count) * x.receive_cells[i].size();
+        for (const unsigned int k : x.receive_cells[i])
+          {
+            const std::size_t count = start[k + 1] - start[k];
+            if (count > 0)
+              std::memcpy(received.data() + start[k], payload, count);
+            payload += count;
+          }
+      }
+    const int ierr =
+      MPI_Waitall(x.send_ranks.size(), x.requests.data(), MPI_STATUSES_IGNORE);
+    AssertThrowMPI(ierr);
   }
 
   template class CellTable<1>;

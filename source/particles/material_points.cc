@@ -467,7 +467,7 @@ namespace impm
 
   template <int dim>
   std::vector<unsigned int>
-  MaterialPoints<dim>::occupied_cells(const bool with_ghosts) const
+  MaterialPoints<dim>::occupied_cells() const
   {
     std::vector<unsigned int> cells;
     // The handler keeps one entry per non-empty cell; the end of a cell's
@@ -481,8 +481,6 @@ namespace impm
         }
     };
     walk(handler.begin(), handler.end());
-    if (with_ghosts)
-      walk(handler.begin_ghost(), handler.end_ghost());
     // The handler's list is in cell order after its own sort; insertions
     // into empty cells since then may break that order.
     if (!std::is_sorted(cells.begin(), cells.end()))

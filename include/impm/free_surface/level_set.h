@@ -107,6 +107,18 @@ namespace impm
     /// queue (2); 0 elsewhere between calls.
     std::vector<unsigned char> candidate;
     std::vector<unsigned int>  scratch_queue;
+    /// A point's domain, the box the level set measures distances to
+    /// (doc/incompressible_mpm.md, "Free surface"): centre, half-length.
+    struct PointDomain
+    {
+      Point<dim> centre;
+      double     half_length;
+    };
+    /// The domains of the points in the ghost cells (update_region(), from
+    /// CellTable::exchange_bytes_to_ghosts): those of ghost cell k are the
+    /// bytes ghost_domains[ghost_domain_start[k] .. ghost_domain_start[k+1]).
+    std::vector<std::size_t> ghost_domain_start;
+    std::vector<char>        ghost_domains;
     unsigned int               region_generation = ~0u;
     unsigned int               fill_generation   = ~0u;
     /// Half the finest cell edge over all ranks, for the table generation

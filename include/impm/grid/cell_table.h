@@ -8,6 +8,7 @@
 #include <impm/grid/background_grid.h>
 
 #include <array>
+#include <functional>
 #include <boost/signals2/connection.hpp>
 #include <vector>
 
@@ -126,6 +127,21 @@ namespace impm
     template <typename T>
     void
     exchange_to_ghosts(std::vector<T> &data, const unsigned int block = 1) const;
+
+    /**
+     * Gives every ghost cell the bytes that its owner's @p pack(c, buffer)
+     * appends to the buffer for its cell c (any number per cell): those of
+     * ghost cell k are received[start[k] .. start[k + 1]), and the range is
+     * empty for every other cell. Collective, along the pattern of
+     * exchange_to_ghosts(). The level set sends the points' domains this
+     * way instead of deal.II's ghost particles, whose exchange visits every
+     * cell of the grid.
+     */
+    void
+    exchange_bytes_to_ghosts(
+      const std::function<void(unsigned int, std::vector<char> &)> &pack,
+      std::vector<std::size_t>                                     &start,
+      std::vector<char> &received) const;
 
     std::vector<typename Triangulation<dim>::active_cell_iterator> cells;
     std::vector<Point<dim>>                                        centres;

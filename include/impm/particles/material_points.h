@@ -125,14 +125,13 @@ namespace impm
     /**
      * The active cell indices of the cells that hold points, in increasing
      * order (the triangulation's order, so that sums over them add up in the
-     * same order as a loop over all cells): the locally owned cells, and
-     * with @p with_ghosts also the ghost cells that hold ghost points. Built
+     * same order as a loop over all cells), locally owned. Built
      * from ParticleHandler's list of non-empty cells, so its cost is that of
      * the points' cells, not of the grid: every per-step loop starts from
      * these cells, and empty space costs nothing (doc/performance.md).
      */
     std::vector<unsigned int>
-    occupied_cells(const bool with_ghosts = false) const;
+    occupied_cells() const;
 
     /**
      * Injects the material that entered through the inflow faces in the
