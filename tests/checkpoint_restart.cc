@@ -51,30 +51,7 @@ subsection Postprocess
 end
 )";
 
-  const std::string block = R"(
-set Dimension = 2
-subsection Grid
-  set Lower corner = 0, 0
-  set Upper corner = 1, 1
-  set Cell size    = 0.05
-end
-subsection Material
-  set Density         = 1000
-  set Young's modulus = 1e5
-  set Poisson's ratio = 0.3
-end
-subsection Material points
-  set Particles per cell = 2
-  subsection Region
-    set Function expression = (x > 0.3 && x < 0.6 && y > 0.5 && y < 0.8) ? 1 : 0
-  end
-  subsection Initial velocity
-    set Function expression = 0.5 + 2*(y - 0.65); 0.2*(x - 0.45)
-  end
-end
-subsection Time stepping
-  set CFL number = 0.1
-end
+  const std::string block = small_block + R"(
 subsection Postprocess
   set Output interval        = 0.02
   set Output format          = vtu

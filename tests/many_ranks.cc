@@ -14,7 +14,7 @@
 // the solver's tolerance, and the bound is 1e-6 (100 times it, for its
 // growth over the run's 30 to 50 steps; benchmarks/ranks measured 3e-9 to
 // 7e-9 over the 190 steps of tests/dam_break_impm_2d.prm). Measured here:
-// 3e-15 (block), 4e-14 (dam break) and 3e-14 (adaptive); a
+// 1e-15 (block), 4e-14 (dam break) and 3e-14 (adaptive); a
 // partition-dependent error, such as the level set's sweeps once had
 // (1.2e-3 m), fails it.
 //
@@ -33,6 +33,7 @@ namespace
 {
   const std::string dam_break = small_dam_break + R"(
 subsection Postprocess
+  set Output interval        = 0.02
   set Output format          = none
   set List of postprocessors = energy, front position, fluid statistics, point displacement
   subsection Point displacement
@@ -41,31 +42,9 @@ subsection Postprocess
 end
 )";
 
-  const std::string block = R"(
-set Dimension = 2
-subsection Grid
-  set Lower corner = 0, 0
-  set Upper corner = 1, 1
-  set Cell size    = 0.025
-end
-subsection Material
-  set Density         = 1000
-  set Young's modulus = 1e5
-  set Poisson's ratio = 0.3
-end
-subsection Material points
-  set Particles per cell = 2
-  subsection Region
-    set Function expression = (x > 0.3 && x < 0.6 && y > 0.5 && y < 0.8) ? 1 : 0
-  end
-  subsection Initial velocity
-    set Function expression = 0.5 + 2*(y - 0.65); 0.2*(x - 0.45)
-  end
-end
-subsection Time stepping
-  set CFL number = 0.1
-end
+  const std::string block = small_block + R"(
 subsection Postprocess
+  set Output interval        = 0.02
   set Output format          = none
   set List of postprocessors = energy, point displacement
   subsection Point displacement

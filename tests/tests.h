@@ -66,6 +66,35 @@ subsection Time stepping
 end
 )";
 
+/// The explicit block of the checkpoint tests (a linear elastic 2D block
+/// thrown with a shear velocity, USL, 0.05 m cells, 2 x 2 points per cell)
+/// up to its Postprocess subsection, which each test adds.
+inline const std::string small_block = R"(
+set Dimension = 2
+subsection Grid
+  set Lower corner = 0, 0
+  set Upper corner = 1, 1
+  set Cell size    = 0.05
+end
+subsection Material
+  set Density         = 1000
+  set Young's modulus = 1e5
+  set Poisson's ratio = 0.3
+end
+subsection Material points
+  set Particles per cell = 2
+  subsection Region
+    set Function expression = (x > 0.3 && x < 0.6 && y > 0.5 && y < 0.8) ? 1 : 0
+  end
+  subsection Initial velocity
+    set Function expression = 0.5 + 2*(y - 0.65); 0.2*(x - 0.45)
+  end
+end
+subsection Time stepping
+  set CFL number = 0.1
+end
+)";
+
 /// @p prm with its first occurrence of @p old_text replaced by @p text
 /// (a variant of a test's scene); the text must be there.
 inline std::string
