@@ -90,6 +90,7 @@ struct Scene
     prm.parse_input_from_string(text);
     grid.parse_parameters(prm);
     adaptive.parse_parameters(prm);
+    grid.build_obstacle(0);
     points.parse_parameters(prm, ".");
     prm.enter_subsection("Material");
     const double density = prm.get_double("Density");

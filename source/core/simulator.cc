@@ -55,6 +55,9 @@ namespace impm
     check_method_and_model(prm);
     grid.parse_parameters(prm);
     adaptive.parse_parameters(prm);
+    grid.build_obstacle(adaptive.enabled && adaptive.refines_obstacle ?
+                          adaptive.maximum_level :
+                          0);
     bodies.parse_parameters(prm);
     points.parse_parameters(prm, input_directory);
     points.with_deformation_gradient = bodies.needs_deformation_gradient();

@@ -53,10 +53,13 @@ namespace impm
     prm.declare_entry(
       "Criterion",
       "free surface",
-      Patterns::Selection("free surface|material"),
+      Patterns::MultipleSelection("free surface|material|obstacle"),
       "free surface: refine the cells near a fluid-air crossing of the level "
       "set (iMPM, WCMPM). material: refine the cells near any cell holding "
-      "material points.");
+      "material points. One of the two, optionally with obstacle (as in "
+      "'free surface, obstacle'): the Grid/Obstacle's staircase is that of "
+      "the finest cells near it, and the cells that touch it stay at "
+      "Maximum level (doc/geometry.md).");
     prm.declare_entry(
       "Band width",
       "3",
@@ -95,8 +98,19 @@ namespace impm
         " is not below Maximum level = " + std::to_string(maximum_level) +
         ": the cells away from the surface must be coarser than those at "
         "it.");
-    criterion     = prm.get("Criterion") == "material" ? Criterion::material
-                                                       : Criterion::free_surface;
+    const std::vector<std::string> criteria =
+      Utilities::split_string_list(prm.get("Criterion"));
+    const auto names = [&](const std::string &name) {
+      return std::count(criteria.begin(), criteria.end(), name);
+    };
+    if (names("free surface") + names("material") != 1)
+      throw InputError(
+        "Grid/Adaptive refinement/Criterion = " + prm.get("Criterion") +
+        " must name exactly one of free surface and material (optionally "
+        "with obstacle, as in 'free surface, obstacle').");
+    criterion = names("material") > 0 ? Criterion::material
+                                      : Criterion::free_surface;
+    refines_obstacle = names("obstacle") > 0;
     band_width    = prm.get_double("Band width");
     interval      = prm.get_integer("Interval");
     prm.leave_subsection();
@@ -238,11 +252,12 @@ namespace impm
         const auto &cell  = table.cells[c];
         const int   level = grid.refinement_level(cell);
         const double       h     = table.extents[c][0];
-        const int minimum_level =
+        const int minimum_level = std::max(
           grid.static_refinement_levels > 0 &&
               grid.static_refinement_region.value(table.centres[c]) > 0.5
             ? static_cast<int>(grid.static_refinement_levels)
-            : coarsest;
+            : coarsest,
+          grid.obstacle_level(cell));
         cell->clear_refine_flag();
         cell->clear_coarsen_flag();
         if (level < minimum_level ||
@@ -255,7 +270,8 @@ namespace impm
           }
         else if (level > minimum_level &&
                  distance[c] > (band_width + 1) * 2 * h &&
-                 (level > 0 || coarsens_below_cell_size(cell)))
+                 (level > 0 ? level - 1 >= grid.obstacle_level(cell->parent())
+                            : coarsens_below_cell_size(cell)))
           {
             cell->set_coarsen_flag();
             needed = needed || (initial && level <= 0);

@@ -168,9 +168,15 @@ namespace impm
     prm.leave_subsection();
     prm.leave_subsection();
     require_memory_for_cells();
-    // After the memory check: a lattice too large for memory is refused
-    // before its function is evaluated cell by cell.
-    obstacle.build(lower_corner, cell_size, n_cells_per_direction);
+  }
+
+  template <int dim>
+  void
+  BackgroundGrid<dim>::build_obstacle(const unsigned int levels)
+  {
+    // After parse_parameters' memory check: a lattice too large for memory
+    // is refused before its function is evaluated cell by cell.
+    obstacle.build(lower_corner, cell_size, n_cells_per_direction, levels);
   }
 
   template <int dim>

@@ -132,7 +132,8 @@ namespace impm
 
     // Down to the Cell size: every cell that touches the closed box, one
     // level per pass (the solid cells along the box's faces come along,
-    // the rest of the solid stays coarse); then the static refinement.
+    // the rest of the solid stays coarse); then the static refinement and
+    // the obstacle's fine staircase.
     const auto touches_box = [&](const auto &cell) {
       for (unsigned int d = 0; d < dim; ++d)
         if (cell->vertex(0)[d] > upper_corner[d] + 1e-10 * cell_size)
@@ -147,8 +148,9 @@ namespace impm
                            inside);
       return inside > 0.5;
     };
-    for (unsigned int pass = 0; pass < base_level + static_refinement_levels;
-         ++pass)
+    const unsigned int fine_levels =
+      std::max(static_refinement_levels, obstacle.levels);
+    for (unsigned int pass = 0; pass < base_level + fine_levels; ++pass)
       {
         bool any = false;
         collective_check<InputError>(communicator, [&]() {
@@ -156,9 +158,10 @@ namespace impm
             if (cell->is_locally_owned() &&
                 (refinement_level(cell) < 0
                    ? touches_box(cell)
-                   : refinement_level(cell) <
-                         static_cast<int>(static_refinement_levels) &&
-                       !is_solid(cell) && in_static_region(cell)))
+                   : refinement_level(cell) < obstacle_level(cell) ||
+                       (refinement_level(cell) <
+                          static_cast<int>(static_refinement_levels) &&
+                        !is_solid(cell) && in_static_region(cell))))
               {
                 cell->set_refine_flag();
                 any = true;
@@ -168,7 +171,7 @@ namespace impm
           break;
         triangulation->execute_coarsening_and_refinement();
       }
-    if (static_refinement_levels > 0)
+    if (fine_levels > 0)
       {
         CellTable<dim> table;
         refine_solid_cells(table, [&]() {

@@ -45,6 +45,11 @@ namespace impm
    * (mass and momentum kept to round-off; kinetic energy is lost only by
    * the velocity differences within a slot).
    *
+   * With `obstacle` in the Criterion as well, the obstacle's staircase is
+   * that of the finest cells near it (Obstacle, BackgroundGrid::
+   * obstacle_level()): the box cells that touch it are refined to Maximum
+   * level at the set-up and never coarsened, whatever the surface does.
+   *
    * Cell-centred fields registered with transfer() are carried along: a
    * refined cell's value goes to its children, a coarsened family's mean to
    * the parent.
@@ -77,6 +82,8 @@ namespace impm
     /// May be negative: cells coarser than Cell size (coarsest_level()).
     int          minimum_level = 0;
     Criterion    criterion     = Criterion::free_surface;
+    /// Criterion also names `obstacle`: a fine staircase, kept fine.
+    bool         refines_obstacle = false;
     double       band_width    = 3;
     unsigned int interval      = 5;
 

@@ -21,6 +21,7 @@
 
 #include <array>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -97,9 +98,9 @@ namespace impm
      * The solid-cell predicate: true for a cell (active or not) of the
      * forest that lies outside the box (its centre does; cells never
      * straddle the box's faces once the grid is built), or at Cell size or
-     * finer in a solid cell of the obstacle's lattice (doc/geometry.md).
-     * Solid cells hold no material; their faces to box cells are walls:
-     * of the box, or of the obstacle (is_obstacle()).
+     * finer that is solid as a whole in the obstacle's staircase
+     * (doc/geometry.md). Solid cells hold no material; their faces to box
+     * cells are walls: of the box, or of the obstacle (is_obstacle()).
      */
     bool
     is_solid(const typename Triangulation<dim>::cell_iterator &cell) const
@@ -108,27 +109,29 @@ namespace impm
       for (unsigned int d = 0; d < dim; ++d)
         if (centre[d] < lower_corner[d] || centre[d] > upper_corner[d])
           return true;
-      return refinement_level(cell) >= 0 && obstacle.contains(centre);
+      const int level = refinement_level(cell);
+      return level >= 0 && obstacle.solid_cell(centre, level);
     }
 
     /// True for a solid cell inside the box: a cell of the obstacle.
     bool
     is_obstacle(const typename Triangulation<dim>::cell_iterator &cell) const
     {
-      if (!obstacle.exists() || refinement_level(cell) < 0)
+      const int level = refinement_level(cell);
+      if (!obstacle.exists() || level < 0)
         return false;
       const Point<dim> centre = cell->center();
       for (unsigned int d = 0; d < dim; ++d)
         if (centre[d] < lower_corner[d] || centre[d] > upper_corner[d])
           return false;
-      return obstacle.contains(centre);
+      return obstacle.solid_cell(centre, level);
     }
 
     /// True for a cell (active or not) that lies whole inside the box and
     /// neither holds nor touches the obstacle: box cells may be coarsened
     /// into it (AdaptiveRefinement, Minimum level below 0). The obstacle's
     /// cells and their neighbours stay at Cell size or finer, so that its
-    /// staircase is the Cell size's.
+    /// staircase is the Cell size's (or finer).
     bool
     may_coarsen_into(
       const typename Triangulation<dim>::cell_iterator &cell) const
@@ -140,6 +143,30 @@ namespace impm
           return false;
       return !obstacle.near(cell->vertex(0), cell->vertex((1u << dim) - 1));
     }
+
+    /// The level a box cell (active or not) must have at least because it
+    /// lies within one fine cell of the obstacle's fine staircase
+    /// (Criterion = obstacle): the staircase's, so that no grid cell
+    /// straddles it and the two layers of cells in front of it are as fine
+    /// as its steps (the obstacle's face pressure extrapolates from them);
+    /// the lowest int elsewhere (no bound).
+    int
+    obstacle_level(const typename Triangulation<dim>::cell_iterator &cell) const
+    {
+      if (obstacle.levels == 0 || refinement_level(cell) < 0 ||
+          is_solid(cell) ||
+          !obstacle.within(cell->vertex(0),
+                           cell->vertex((1u << dim) - 1),
+                           cell_size / (1u << obstacle.levels)))
+        return std::numeric_limits<int>::min();
+      return static_cast<int>(obstacle.levels);
+    }
+
+    /// Evaluates the obstacle on its lattice (after parse_parameters), with
+    /// a fine staircase @p levels below Cell size near it (Adaptive
+    /// refinement/Criterion = obstacle; 0: the Cell size's).
+    void
+    build_obstacle(const unsigned int levels);
 
     /// Refinement level above the Cell size (negative for coarse solid
     /// cells).
