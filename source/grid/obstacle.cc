@@ -8,6 +8,30 @@
 
 namespace impm
 {
+  namespace
+  {
+    /// Whether @p test holds for any multi-index from @p from to @p to
+    /// (inclusive, the first coordinate fastest); stops at the first.
+    template <int dim, typename Test>
+    bool
+    any_index(const std::array<unsigned int, dim> &from,
+              const std::array<unsigned int, dim> &to,
+              const Test                          &test)
+    {
+      std::array<unsigned int, dim> i = from;
+      while (true)
+        {
+          if (test(i))
+            return true;
+          unsigned int d = 0;
+          while (d < dim && ++i[d] > to[d])
+            i[d] = from[d], ++d;
+          if (d == dim)
+            return false;
+        }
+    }
+  } // namespace
+
   template <int dim>
   void
   Obstacle<dim>::declare_parameters(ParameterHandler &prm)
@@ -94,25 +118,19 @@ namespace impm
           if (solid[index])
             {
               const std::array<unsigned int, dim> i = multi_index(index);
-              std::array<unsigned int, dim>       from, to, j;
+              std::array<unsigned int, dim>       from, to;
               for (unsigned int d = 0; d < dim; ++d)
                 {
                   from[d] = i[d] > 0 ? i[d] - 1 : 0;
                   to[d]   = std::min(i[d] + 1, n[d] - 1);
                 }
-              j = from;
-              while (true)
-                {
-                  std::size_t k = 0;
-                  for (int d = dim - 1; d >= 0; --d)
-                    k = k * n[d] + j[d];
-                  candidate[k] = true;
-                  unsigned int d = 0;
-                  while (d < dim && ++j[d] > to[d])
-                    j[d] = from[d], ++d;
-                  if (d == dim)
-                    break;
-                }
+              any_index<dim>(from, to, [&](const auto &j) {
+                std::size_t k = 0;
+                for (int d = dim - 1; d >= 0; --d)
+                  k = k * n[d] + j[d];
+                candidate[k] = true;
+                return false;
+              });
             }
         const unsigned int m       = 1u << levels;
         const std::size_t  n_block = Utilities::pow(m, dim);
@@ -189,28 +207,21 @@ namespace impm
     // direction around the centre.
     const unsigned int m    = 1u << levels;
     const unsigned int span = 1u << (levels - level);
-    std::array<unsigned int, dim> from;
+    std::array<unsigned int, dim> from, to;
     for (unsigned int d = 0; d < dim; ++d)
       {
         const double t =
           (centre[d] - lower[d]) / h * m - lattice_index(centre[d], d) * m;
         from[d] = static_cast<unsigned int>(
           std::clamp<long>(std::lround(t - 0.5 * span), 0, m - span));
+        to[d] = from[d] + span - 1;
       }
-    std::array<unsigned int, dim> j{};
-    while (true)
-      {
-        std::size_t b = 0;
-        for (int d = dim - 1; d >= 0; --d)
-          b = b * m + from[d] + j[d];
-        if (!fine[block->second + b])
-          return false;
-        unsigned int d = 0;
-        while (d < dim && ++j[d] == span)
-          j[d] = 0, ++d;
-        if (d == dim)
-          return true;
-      }
+    return !any_index<dim>(from, to, [&](const auto &j) {
+      std::size_t b = 0;
+      for (int d = dim - 1; d >= 0; --d)
+        b = b * m + j[d];
+      return !fine[block->second + b];
+    });
   }
 
   template <int dim>
@@ -241,20 +252,12 @@ namespace impm
           return false;
         from[d] = a, to[d] = b;
       }
-    std::array<unsigned int, dim> i = from;
-    while (true)
-      {
-        Point<dim> x;
-        for (unsigned int d = 0; d < dim; ++d)
-          x[d] = lower[d] + (i[d] + 0.5) * fine_h;
-        if (contains(x))
-          return true;
-        unsigned int d = 0;
-        while (d < dim && ++i[d] > to[d])
-          i[d] = from[d], ++d;
-        if (d == dim)
-          return false;
-      }
+    return any_index<dim>(from, to, [&](const auto &i) {
+      Point<dim> x;
+      for (unsigned int d = 0; d < dim; ++d)
+        x[d] = lower[d] + (i[d] + 0.5) * fine_h;
+      return contains(x);
+    });
   }
 
   template <int dim>
@@ -284,20 +287,12 @@ namespace impm
           return false;
         from[d] = a, to[d] = b;
       }
-    std::array<unsigned int, dim> i = from;
-    while (true)
-      {
-        std::size_t index = 0;
-        for (int d = dim - 1; d >= 0; --d)
-          index = index * n[d] + i[d];
-        if (solid[index])
-          return true;
-        unsigned int d = 0;
-        while (d < dim && ++i[d] > to[d])
-          i[d] = from[d], ++d;
-        if (d == dim)
-          return false;
-      }
+    return any_index<dim>(from, to, [&](const auto &i) {
+      std::size_t index = 0;
+      for (int d = dim - 1; d >= 0; --d)
+        index = index * n[d] + i[d];
+      return static_cast<bool>(solid[index]);
+    });
   }
 
   template class Obstacle<1>;
