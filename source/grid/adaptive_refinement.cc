@@ -58,8 +58,8 @@ namespace impm
       "set (iMPM, WCMPM). material: refine the cells near any cell holding "
       "material points. One of the two, optionally with obstacle (as in "
       "'free surface, obstacle'): the Grid/Obstacle's staircase is that of "
-      "the finest cells near it, and the cells that touch it stay at "
-      "Maximum level (doc/geometry.md).");
+      "the finest cells near it, and the cells within one finest cell of "
+      "it stay at Maximum level (doc/geometry.md).");
     prm.declare_entry(
       "Band width",
       "3",

@@ -47,8 +47,9 @@ namespace impm
    *
    * With `obstacle` in the Criterion as well, the obstacle's staircase is
    * that of the finest cells near it (Obstacle, BackgroundGrid::
-   * obstacle_level()): the box cells that touch it are refined to Maximum
-   * level at the set-up and never coarsened, whatever the surface does.
+   * obstacle_level()): the box cells within one finest cell of it are
+   * refined to Maximum level at the set-up and never coarsened, whatever
+   * the surface does.
    *
    * Cell-centred fields registered with transfer() are carried along: a
    * refined cell's value goes to its children, a coarsened family's mean to
