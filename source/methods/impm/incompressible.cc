@@ -32,6 +32,14 @@ namespace impm
           "without hanging nodes (its WENO stencils are uniform): Grid/"
           "Static refinement/Levels must be 0, not " +
           std::to_string(scene.grid.static_refinement_levels) + ".");
+      if (impm.implicit_viscosity.enabled &&
+          prm.get(std::vector<std::string>{"Material points"},
+                  "Interpolation") == "GIMP")
+        throw InputError(
+          "Incompressible/Viscous step = implicit is not allowed with "
+          "Material points/Interpolation = GIMP: its operator is built with "
+          "the standard shape functions of the points' cells; use "
+          "Interpolation = MPM or Viscous step = explicit.");
       if (scene.bodies.size() > 1)
         {
           // What iMPM's solids cannot be combined with (exit 1).
@@ -174,6 +182,9 @@ namespace impm
       const double   cg       = Utilities::MPI::max(pp.cg_time, communicator);
       const double   level_set_wall =
         Utilities::MPI::max(impm.level_set_time, communicator);
+      const auto  &viscous = impm.implicit_viscosity;
+      const double viscous_time =
+        Utilities::MPI::max(viscous.solve_time, communicator);
       if (Utilities::MPI::this_mpi_process(communicator) != 0)
         return;
       const double per_cell = 1e6 / std::max<double>(pp.total_fluid_cells, 1);
@@ -226,6 +237,14 @@ namespace impm
           << std::setprecision(3)
           << impm.divergence_ratio_sum / std::max(impm.n_divergence_ratios, 1u)
           << ", largest " << impm.divergence_ratio_max << "." << std::endl;
+      if (viscous.n_solves > 0)
+        out << "impm: implicit viscous step: " << viscous.n_solves
+            << " solves, " << std::setprecision(3)
+            << static_cast<double>(viscous.total_iterations) /
+                 viscous.n_solves
+            << " CG iterations on average, sparsity built "
+            << viscous.n_patterns << " times, " << viscous_time
+            << " s in all." << std::endl;
     }
 
     template <int dim>

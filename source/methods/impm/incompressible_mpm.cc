@@ -67,6 +67,7 @@ namespace impm
       "once, then carried by the grid velocity (eq. 35, WENO3 and RK3-TVD) "
       "and reinitialised (eq. 36) every 5 steps, kept within half a cell "
       "of the particle-built surface; needs a grid without refinement.");
+    ImplicitViscosity<dim>::declare_parameters(prm);
     prm.leave_subsection();
     PressurePoissonProblem<dim>::declare_parameters(prm);
   }
@@ -80,7 +81,10 @@ namespace impm
     hourglass.alpha  = prm.get_double("Hourglass damping");
     advected_surface = prm.get("Free surface") == "advected level set";
     const std::string alpha_text = prm.get("Hourglass damping");
+    implicit_viscosity.parse_parameters(prm);
     prm.leave_subsection();
+    implicit_viscosity.enabled = implicit_viscosity.enabled && fluid.viscosity > 0;
+    set_internal_force();
     const double alpha_max = 1. / (1u << dim);
     if (hourglass.alpha > alpha_max)
       throw InputError("Incompressible/Hourglass damping = " + alpha_text +
@@ -113,13 +117,7 @@ namespace impm
       solid_shear_wave_speed_2 =
         std::max(solid_shear_wave_speed_2,
                  bodies[k].shear_modulus() / bodies[k].reference_density());
-    // The engine's internal force: the deviatoric stress only, the pressure
-    // comes from the Poisson problem (seed 1 eq. 26-27); none at all for an
-    // inviscid fluid without solids.
-    mpm.internal_force = fluid.viscosity > 0 || with_solids ?
-                           ExplicitMPM<dim>::InternalForce::deviatoric :
-                           ExplicitMPM<dim>::InternalForce::none;
-    mpm.viscosity      = fluid.viscosity;
+    set_internal_force();
     pressure_problem.boundary_types = grid.boundary_types;
     if (fluid.surface_tension > 0) // eq. 42: p_fs = p_air + gamma kappa
       pressure_problem.surface_pressure = [this](const unsigned int f,
@@ -127,6 +125,23 @@ namespace impm
                                                  const double       theta) {
         return this->fluid.surface_tension * curvature.at_crossing(f, a, theta);
       };
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::set_internal_force()
+  {
+    // The engine's internal force: the deviatoric stress only, the pressure
+    // comes from the Poisson problem (seed 1 eq. 26-27); none at all for an
+    // inviscid fluid without solids, nor for the fluid with the implicit
+    // viscous step (whose points then carry no deviatoric stress, and whose
+    // nodes need no viscous mass floor).
+    const bool explicit_viscosity =
+      fluid.viscosity > 0 && !implicit_viscosity.enabled;
+    mpm.internal_force = explicit_viscosity || with_solids ?
+                           ExplicitMPM<dim>::InternalForce::deviatoric :
+                           ExplicitMPM<dim>::InternalForce::none;
+    mpm.viscosity = explicit_viscosity ? fluid.viscosity : 0.;
   }
 
   template <int dim>
@@ -377,6 +392,22 @@ namespace impm
     // extrapolates v* itself below.
     mpm.update_grid(dt, time, advected_surface ? nullptr : &velocity_star);
     transfer_time += timer.wall_time();
+    if (implicit_viscosity.enabled)
+      {
+        PhaseTimer phase(mpm.timer, "viscous step");
+        implicit_viscosity.solve(grid,
+                                 table,
+                                 points,
+                                 mpm.occupied_cells(),
+                                 level_set.owned_region,
+                                 mpm.active_dofs(),
+                                 mpm.n_active_owned,
+                                 mpm.mass,
+                                 fluid.viscosity,
+                                 dt,
+                                 mpm.velocity_new,
+                                 advected_surface ? nullptr : &velocity_star);
+      }
 
     // 4: the pressure Poisson problem, laplacian p = (rho / dt) div v*.
     timer.restart();
@@ -524,6 +555,7 @@ namespace impm
     state.set("pressure_time", pressure_time);
     state.set("transfer_time", transfer_time);
     pressure_problem.save(state);
+    implicit_viscosity.save(state);
   }
 
   template <int dim>
@@ -544,6 +576,7 @@ namespace impm
     pressure_time         = state.get("pressure_time");
     transfer_time         = state.get("transfer_time");
     pressure_problem.load(state);
+    implicit_viscosity.load(state);
   }
 
   template class IncompressibleMPM<1>;

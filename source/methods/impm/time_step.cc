@@ -64,7 +64,9 @@ namespace impm
     inflow_speed = Utilities::MPI::max(inflow_speed, grid.communicator);
     if (inflow_speed > 0)
       dt_adv = std::min(dt_adv, cfl * h_min / inflow_speed);
-    const double dt_viscous   = cfl * fluid.viscous_time_step(h_min);
+    const double dt_viscous =
+      implicit_viscosity.enabled ? std::numeric_limits<double>::infinity() :
+                                   cfl * fluid.viscous_time_step(h_min);
     const double dt_capillary = cfl * fluid.capillary_time_step(h_min);
     double       dt           = dt_adv;
     limit                     = TimeStepLimit::advection;

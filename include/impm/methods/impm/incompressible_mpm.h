@@ -8,6 +8,7 @@
 #include <impm/free_surface/curvature.h>
 #include <impm/methods/explicit/explicit_mpm.h>
 #include <impm/methods/impm/hourglass_damping.h>
+#include <impm/methods/impm/implicit_viscosity.h>
 #include <impm/free_surface/level_set.h>
 #include <impm/materials/bodies.h>
 #include <impm/materials/newtonian_fluid.h>
@@ -43,7 +44,8 @@ namespace impm
    * 1. P2G of mass and momentum (ExplicitMPM::particle_to_grid);
    * 2. v* = v + dt / m (f_ext + f_int,s) (eq. 26-27) with the velocity
    *    conditions; the deviatoric internal force only when the viscosity is
-   *    not 0;
+   *    not 0, of the last step's stress or, with `Viscous step = implicit`,
+   *    of v* itself (ImplicitViscosity);
    * 3. the level set and the cell types (LevelSet);
    * 4. the pressure Poisson problem with the right-hand side
    *    (rho / dt) div v* at the cell centres from the nodal v* (eq. 28-29)
@@ -172,6 +174,7 @@ namespace impm
     LevelSet<dim>              &level_set;
     PressurePoissonProblem<dim> pressure_problem;
     HourglassDamping<dim>       hourglass;
+    ImplicitViscosity<dim>      implicit_viscosity;
     /// The mean curvature of the surface; computed only with surface
     /// tension.
     Curvature<dim> curvature;
@@ -231,6 +234,10 @@ namespace impm
     velocity_at(const unsigned int c, const Point<dim> &x) const;
     void
     update_dof_cache();
+    /// The engine's internal force and viscous mass floor for the fluid's
+    /// viscosity, the solids and the viscous step.
+    void
+    set_internal_force();
 
     const BackgroundGrid<dim> &grid;
     MaterialPoints<dim>       &points;
