@@ -20,6 +20,23 @@
 
 namespace impm
 {
+  namespace
+  {
+    /// The preconditioner dst = D^-1 src with the inverse diagonal given.
+    struct InverseDiagonal
+    {
+      const TrilinosWrappers::MPI::Vector &inverse;
+
+      void
+      vmult(TrilinosWrappers::MPI::Vector       &dst,
+            const TrilinosWrappers::MPI::Vector &src) const
+      {
+        dst = src;
+        dst.scale(inverse);
+      }
+    };
+  } // namespace
+
   template <int dim>
   void
   ImplicitViscosity<dim>::declare_parameters(ParameterHandler &prm)
@@ -68,6 +85,7 @@ namespace impm
         increment_constraints.close();
         increment.reinit(grid.locally_owned_dofs, grid.communicator);
         rhs.reinit(grid.locally_owned_dofs, grid.communicator);
+        inverse_diagonal.reinit(grid.locally_owned_dofs, grid.communicator);
         generation = table.generation;
       }
 
@@ -196,15 +214,17 @@ namespace impm
 
     // Rows that no cell with fluid reached (nodes away from the fluid, on
     // any rank) are zero, with a zero right-hand side: the preconditioner
-    // takes a diagonal of `min_diagonal` there, so that the residual, and
-    // with it delta, stays zero in them (no pass over all rows).
+    // is 0 there, so that delta stays what it was in them (no pass over
+    // the rows of the matrix). (Trilinos' Jacobi, with a small
+    // `min diagonal value` for them, stalled CG on 2 ranks.)
     unsigned int iterations = 0;
     const double rhs_norm   = rhs.l2_norm();
     if (rhs_norm > 0)
       {
-        TrilinosWrappers::PreconditionJacobi::AdditionalData data;
-        data.min_diagonal = 1e-100; // DBL_MIN overflows in Ifpack's sweep
-        preconditioner.initialize(matrix, data);
+        matrix.trilinos_matrix().ExtractDiagonalCopy(
+          *inverse_diagonal.trilinos_vector()(0));
+        for (auto &d : inverse_diagonal)
+          d = d > 0 ? 1. / d : 0.;
         // The last step's delta is the start (on the same grid): the
         // viscous force changes little from one step to the next.
         SolverControl control(1000,
@@ -214,7 +234,7 @@ namespace impm
         SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
         try
           {
-            cg.solve(matrix, increment, rhs, preconditioner);
+            cg.solve(matrix, increment, rhs, InverseDiagonal{inverse_diagonal});
           }
         catch (const SolverControl::NoConvergence &e)
           {

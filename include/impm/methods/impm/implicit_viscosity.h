@@ -4,7 +4,6 @@
 
 #include <deal.II/lac/affine_constraints.h>
 #include <deal.II/lac/la_parallel_vector.h>
-#include <deal.II/lac/trilinos_precondition.h>
 #include <deal.II/lac/trilinos_sparse_matrix.h>
 #include <deal.II/lac/trilinos_vector.h>
 
@@ -113,6 +112,7 @@ namespace impm
     AffineConstraints<double>             increment_constraints;
     TrilinosWrappers::SparseMatrix        matrix;
     TrilinosWrappers::MPI::Vector         increment, rhs;
-    TrilinosWrappers::PreconditionJacobi  preconditioner;
+    /// 1 / diagonal, 0 in the rows that are zero.
+    TrilinosWrappers::MPI::Vector         inverse_diagonal;
   };
 } // namespace impm
