@@ -219,6 +219,7 @@ namespace impm
     // `min diagonal value` for them, stalled CG on 2 ranks.)
     unsigned int iterations = 0;
     const double rhs_norm   = rhs.l2_norm();
+    assembly_time += timer.wall_time();
     if (rhs_norm > 0)
       {
         matrix.trilinos_matrix().ExtractDiagonalCopy(
@@ -292,6 +293,7 @@ namespace impm
     state.set("viscous_total_iterations", total_iterations);
     state.set("viscous_n_patterns", n_patterns);
     state.set("viscous_solve_time", solve_time);
+    state.set("viscous_assembly_time", assembly_time);
   }
 
   template <int dim>
@@ -306,6 +308,7 @@ namespace impm
     total_iterations = state.get_count("viscous_total_iterations", most);
     n_patterns       = state.get_count("viscous_n_patterns", most);
     solve_time       = state.get("viscous_solve_time");
+    assembly_time    = state.get("viscous_assembly_time");
   }
 
   template class ImplicitViscosity<1>;

@@ -185,6 +185,8 @@ namespace impm
       const auto  &viscous = impm.implicit_viscosity;
       const double viscous_time =
         Utilities::MPI::max(viscous.solve_time, communicator);
+      const double viscous_assembly =
+        Utilities::MPI::max(viscous.assembly_time, communicator);
       if (Utilities::MPI::this_mpi_process(communicator) != 0)
         return;
       const double per_cell = 1e6 / std::max<double>(pp.total_fluid_cells, 1);
@@ -244,7 +246,8 @@ namespace impm
                  viscous.n_solves
             << " CG iterations on average, sparsity built "
             << viscous.n_patterns << " times, " << viscous_time
-            << " s in all." << std::endl;
+            << " s in all (assembly " << viscous_assembly << " s)."
+            << std::endl;
     }
 
     template <int dim>

@@ -89,9 +89,10 @@ namespace impm
     static constexpr double relative_tolerance = 1e-8;
 
     /// Solves, CG iterations in all, sparsity patterns built, wall seconds
-    /// (this rank).
+    /// in all and of them in the assembly (the sparsity included; this
+    /// rank).
     unsigned int n_solves = 0, total_iterations = 0, n_patterns = 0;
-    double       solve_time = 0;
+    double       solve_time = 0, assembly_time = 0;
 
     void
     save(SavedState &state) const;
