@@ -15,6 +15,9 @@
 #include <impm/particles/particle_properties.h>
 #include <impm/particles/shape_functions.h>
 
+#include <Epetra_CrsMatrix.h>
+
+#include <algorithm>
 #include <limits>
 #include <sstream>
 
@@ -108,6 +111,64 @@ namespace impm
     sparsity.compress();
     matrix.reinit(sparsity);
     ++n_patterns;
+
+    // The cells whose dofs are all owned and free (most of them): the
+    // places of their cell matrix's entries in the matrix's storage, so that
+    // the assembly adds to them directly. Trilinos' insertion searches every
+    // entry's column and cost more than the rest of the assembly
+    // (doc/incompressible_mpm.md).
+    fast_block.assign(table.n_cells(), -1);
+    fast_entries.clear();
+    diagonal_place.clear();
+    auto &A = const_cast<Epetra_CrsMatrix &>(matrix.trilinos_matrix());
+    if (!A.StorageOptimized())
+      return;
+    double *base = nullptr;
+    int    *columns = nullptr;
+    int     n_entries = 0;
+    if (A.NumMyRows() == 0 ||
+        A.ExtractMyRowView(0, n_entries, base, columns) != 0)
+      return;
+    // The diagonal's place in every owned row (none: a row without entries).
+    diagonal_place.assign(A.NumMyRows(), no_place);
+    for (int row = 0; row < A.NumMyRows(); ++row)
+      {
+        double *row_values = nullptr;
+        A.ExtractMyRowView(row, n_entries, row_values, columns);
+        const int diagonal = A.LCID(A.GRID(row));
+        for (int k = 0; k < n_entries; ++k)
+          if (columns[k] == diagonal)
+            diagonal_place[row] = row_values + k - base;
+      }
+    const unsigned int n_dofs = dofs.size();
+    for (const unsigned int c : pattern_cells)
+      {
+        grid.dof_cell(table.cells[c])->get_dof_indices(dofs);
+        bool fast = true;
+        for (const auto i : dofs)
+          if (!grid.locally_owned_dofs.is_element(i) ||
+              increment_constraints.is_constrained(i))
+            fast = false;
+        if (!fast)
+          continue;
+        fast_block[c] = fast_entries.size() / (n_dofs * n_dofs);
+        for (unsigned int i = 0; i < n_dofs; ++i)
+          {
+            double *row_values = nullptr;
+            A.ExtractMyRowView(A.LRID(static_cast<int>(dofs[i])),
+                               n_entries,
+                               row_values,
+                               columns);
+            for (unsigned int j = 0; j < n_dofs; ++j)
+              {
+                const int column = A.LCID(static_cast<int>(dofs[j]));
+                const int k =
+                  std::find(columns, columns + n_entries, column) - columns;
+                AssertIndexRange(k, n_entries);
+                fast_entries.push_back(row_values + k - base);
+              }
+          }
+      }
   }
 
   template <int dim>
@@ -152,6 +213,15 @@ namespace impm
 
     matrix = 0;
     rhs    = 0;
+    // The matrix's storage, for fast_entries and diagonal_place.
+    auto   &A      = const_cast<Epetra_CrsMatrix &>(matrix.trilinos_matrix());
+    double *values = nullptr;
+    if (!diagonal_place.empty())
+      {
+        int  n_entries = 0;
+        int *columns   = nullptr;
+        A.ExtractMyRowView(0, n_entries, values, columns);
+      }
     for (const unsigned int c : cells)
       {
         std::array<double, dim> inverse_h;
@@ -196,8 +266,20 @@ namespace impm
           cell_velocity[i] = velocity(dofs[i]);
         cell_matrix.vmult(cell_rhs, cell_velocity);
         cell_rhs *= -1.;
-        increment_constraints.distribute_local_to_global(
-          cell_matrix, cell_rhs, dofs, matrix, rhs);
+        if (fast_block[c] < 0)
+          increment_constraints.distribute_local_to_global(
+            cell_matrix, cell_rhs, dofs, matrix, rhs);
+        else
+          {
+            const std::size_t *place =
+              fast_entries.data() + fast_block[c] * n_dofs * n_dofs;
+            for (unsigned int i = 0; i < n_dofs; ++i)
+              {
+                for (unsigned int j = 0; j < n_dofs; ++j)
+                  values[place[i * n_dofs + j]] += cell_matrix(i, j);
+                rhs(dofs[i]) += cell_rhs[i];
+              }
+          }
       }
     // M / dt at the owned nodes with mass that delta is free at.
     const auto &partitioner = *mass.get_partitioner();
@@ -207,7 +289,13 @@ namespace impm
         const types::global_dof_index i = partitioner.local_to_global(k);
         if (mass.local_element(k) > 0 &&
             !increment_constraints.is_constrained(i))
-          matrix.add(i, i, mass.local_element(k) / dt);
+          {
+            const int row = values == nullptr ? -1 : A.LRID(static_cast<int>(i));
+            if (row >= 0 && diagonal_place[row] != no_place)
+              values[diagonal_place[row]] += mass.local_element(k) / dt;
+            else
+              matrix.add(i, i, mass.local_element(k) / dt);
+          }
       }
     matrix.compress(VectorOperation::add);
     rhs.compress(VectorOperation::add);

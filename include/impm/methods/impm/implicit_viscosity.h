@@ -110,6 +110,15 @@ namespace impm
     unsigned int                          generation = ~0u;
     /// Per cell of the table: whether the sparsity covers it.
     std::vector<char>                     in_pattern;
+    /// Per cell of the table: its block of fast_entries, or -1 (a cell
+    /// with a constrained or a ghost dof: AffineConstraints assembles it).
+    std::vector<int>                      fast_block;
+    /// Per block, n_dofs^2 offsets of the cell matrix's entries (row-major)
+    /// in the matrix's value storage.
+    std::vector<std::size_t>              fast_entries;
+    /// Per owned row, the offset of its diagonal in the value storage.
+    std::vector<std::size_t>              diagonal_place;
+    static constexpr std::size_t no_place = ~std::size_t(0);
     AffineConstraints<double>             increment_constraints;
     TrilinosWrappers::SparseMatrix        matrix;
     TrilinosWrappers::MPI::Vector         increment, rhs;
