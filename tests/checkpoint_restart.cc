@@ -1,8 +1,9 @@
 // Checkpoint and restart (doc/checkpoint.md) on one rank count: a run that
 // is interrupted and resumed gives the statistics of the uninterrupted one.
 //
-// For an iMPM dam break (particle and advected free surface, and on an
-// adaptive grid) and an explicit block (USL):
+// For an iMPM dam break (particle and advected free surface, on an
+// adaptive grid, and with the implicit viscous step) and an explicit block
+// (USL):
 // 1. the reference runs to T with Checkpoint/Interval = k;
 // 2. a run in another folder to T1 < T with the same Interval; its newest
 //    checkpoint is then spoilt (state.txt loses its last line) and a
@@ -217,7 +218,13 @@ end
     // them, so the sums over cells run in another order (round-off).
     const bool rebuilt = Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD) > 1 ||
                          prm.find("Adaptive refinement") != std::string::npos;
-    const double bound = rebuilt ? 1e-13 : 0.; // measured: 5e-16 - 8e-15
+    // With the implicit viscous step the cells' other order passes through
+    // a second CG per step (measured on two ranks: 3.1e-13, the other dam
+    // breaks 2.3e-14 and 4.0e-14 there).
+    const bool viscous_cg =
+      prm.find("Viscous step = implicit") != std::string::npos;
+    const double bound = // measured: 5e-16 - 8e-15
+      rebuilt ? (viscous_cg ? 1e-12 : 1e-13) : 0.;
     deallog << "statistics rows " << resumed->get_statistics().rows().size()
             << ", largest relative difference to the reference <= " << bound
             << ": " << yes_no(d <= bound) << std::endl;
@@ -249,8 +256,11 @@ main(int argc, char **argv)
   Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   initlog();
   if (Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
-    for (const std::string name :
-         {"dam_break", "dam_break_advected", "dam_break_adaptive", "block"})
+    for (const std::string name : {"dam_break",
+                                   "dam_break_advected",
+                                   "dam_break_adaptive",
+                                   "dam_break_implicit_viscosity",
+                                   "block"})
       for (const std::string suffix : {"_reference", "_restarted"})
         fs::remove_all(name + suffix); // the folders of an earlier run
   if (Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
@@ -278,6 +288,15 @@ main(int argc, char **argv)
     0.11,
     0.16,
     6);
+  // The implicit viscous step, whose CG starts from the last step's
+  // increment: both runs start from zero after a checkpoint.
+  check_restart("dam_break_implicit_viscosity",
+                dam_break + "subsection Incompressible\n  set Viscous step = "
+                            "implicit\nend\n",
+                0.2,
+                0.11,
+                0.16,
+                6);
   check_restart("block", block, 0.1, 0.055, 0.08, 20);
 
   // A failed step is checkpointed as it began.

@@ -1,13 +1,13 @@
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/timer.h>
 
-#include <deal.II/dofs/dof_tools.h>
-
 #include <deal.II/lac/full_matrix.h>
 #include <deal.II/lac/solver_cg.h>
 #include <deal.II/lac/solver_control.h>
 #include <deal.II/lac/trilinos_sparsity_pattern.h>
 #include <deal.II/lac/vector.h>
+
+#include <deal.II/dofs/dof_tools.h>
 
 #include <impm/core/exceptions.h>
 #include <impm/materials/bodies.h>
@@ -16,7 +16,6 @@
 #include <impm/particles/shape_functions.h>
 
 #include <Epetra_CrsMatrix.h>
-
 #include <algorithm>
 #include <limits>
 #include <sstream>
@@ -95,7 +94,7 @@ namespace impm
     // The couplings of the cells of @p pattern_cells only: the matrix's
     // cost (its zeroing, CG's products) follows the region, not the box.
     in_pattern.assign(table.n_cells(), 0);
-    TrilinosWrappers::SparsityPattern sparsity(grid.locally_owned_dofs,
+    TrilinosWrappers::SparsityPattern    sparsity(grid.locally_owned_dofs,
                                                grid.locally_owned_dofs,
                                                grid.locally_relevant_dofs,
                                                grid.communicator);
@@ -123,8 +122,8 @@ namespace impm
     auto &A = const_cast<Epetra_CrsMatrix &>(matrix.trilinos_matrix());
     if (!A.StorageOptimized())
       return;
-    double *base = nullptr;
-    int    *columns = nullptr;
+    double *base      = nullptr;
+    int    *columns   = nullptr;
     int     n_entries = 0;
     if (A.NumMyRows() == 0 ||
         A.ExtractMyRowView(0, n_entries, base, columns) != 0)
@@ -196,9 +195,9 @@ namespace impm
     if (Utilities::MPI::logical_or(!covered, grid.communicator))
       reinit(grid, table, pattern_cells);
 
-    using Props                        = ParticleProperties<dim>;
-    constexpr unsigned int n_vertices  = 1u << dim;
-    const unsigned int     n_dofs      = grid.fe.n_dofs_per_cell();
+    using Props                       = ParticleProperties<dim>;
+    constexpr unsigned int n_vertices = 1u << dim;
+    const unsigned int     n_dofs     = grid.fe.n_dofs_per_cell();
     FullMatrix<double>     cell_matrix(n_dofs, n_dofs);
     dealii::Vector<double> cell_rhs(n_dofs), cell_velocity(n_dofs);
     std::vector<types::global_dof_index> dofs(n_dofs);
@@ -206,8 +205,10 @@ namespace impm
     // G[v][w][a][b] = sum_p V_p d_a N_v d_b N_w over the cell's fluid
     // points: K of the class comment from it.
     std::vector<double> G(n_vertices * n_vertices * dim * dim);
-    const auto g = [&](unsigned int v, unsigned int w, unsigned int a,
-                       unsigned int b) -> double & {
+    const auto          g = [&](unsigned int v,
+                       unsigned int w,
+                       unsigned int a,
+                       unsigned int b) -> double          &{
       return G[((v * n_vertices + w) * dim + a) * dim + b];
     };
 
@@ -267,8 +268,11 @@ namespace impm
         cell_matrix.vmult(cell_rhs, cell_velocity);
         cell_rhs *= -1.;
         if (fast_block[c] < 0)
-          increment_constraints.distribute_local_to_global(
-            cell_matrix, cell_rhs, dofs, matrix, rhs);
+          increment_constraints.distribute_local_to_global(cell_matrix,
+                                                           cell_rhs,
+                                                           dofs,
+                                                           matrix,
+                                                           rhs);
         else
           {
             const std::size_t *place =
@@ -290,7 +294,8 @@ namespace impm
         if (mass.local_element(k) > 0 &&
             !increment_constraints.is_constrained(i))
           {
-            const int row = values == nullptr ? -1 : A.LRID(static_cast<int>(i));
+            const int row =
+              values == nullptr ? -1 : A.LRID(static_cast<int>(i));
             if (row >= 0 && diagonal_place[row] != no_place)
               values[diagonal_place[row]] += mass.local_element(k) / dt;
             else
@@ -316,7 +321,7 @@ namespace impm
           d = d > 0 ? 1. / d : 0.;
         // The last step's delta is the start (on the same grid): the
         // viscous force changes little from one step to the next.
-        SolverControl control(1000,
+        SolverControl                           control(1000,
                               relative_tolerance * rhs_norm,
                               /*log_history=*/false,
                               /*log_result=*/false);
@@ -392,11 +397,11 @@ namespace impm
     if (!state.has("viscous_n_solves"))
       return;
     const unsigned int most = std::numeric_limits<unsigned int>::max();
-    n_solves         = state.get_count("viscous_n_solves", most);
-    total_iterations = state.get_count("viscous_total_iterations", most);
-    n_patterns       = state.get_count("viscous_n_patterns", most);
-    solve_time       = state.get("viscous_solve_time");
-    assembly_time    = state.get("viscous_assembly_time");
+    n_solves                = state.get_count("viscous_n_solves", most);
+    total_iterations        = state.get_count("viscous_total_iterations", most);
+    n_patterns              = state.get_count("viscous_n_patterns", most);
+    solve_time              = state.get("viscous_solve_time");
+    assembly_time           = state.get("viscous_assembly_time");
   }
 
   template class ImplicitViscosity<1>;

@@ -99,6 +99,16 @@ namespace impm
     void
     load(const SavedState &state);
 
+    /// The next solve starts from delta = 0 rather than the last one's: a
+    /// run that writes a checkpoint does so, as the resumed run (which does
+    /// not have it) must, so that both continue alike (doc/checkpoint.md).
+    void
+    reset_start()
+    {
+      if (increment.size() > 0)
+        increment = 0;
+    }
+
   private:
     /// The constraints of delta for the grid of `generation` (if it
     /// changed), the sparsity and the matrix on @p pattern_cells.
@@ -107,22 +117,22 @@ namespace impm
            const CellTable<dim>            &table,
            const std::vector<unsigned int> &pattern_cells);
 
-    unsigned int                          generation = ~0u;
+    unsigned int generation = ~0u;
     /// Per cell of the table: whether the sparsity covers it.
-    std::vector<char>                     in_pattern;
+    std::vector<char> in_pattern;
     /// Per cell of the table: its block of fast_entries, or -1 (a cell
     /// with a constrained or a ghost dof: AffineConstraints assembles it).
-    std::vector<int>                      fast_block;
+    std::vector<int> fast_block;
     /// Per block, n_dofs^2 offsets of the cell matrix's entries (row-major)
     /// in the matrix's value storage.
-    std::vector<std::size_t>              fast_entries;
+    std::vector<std::size_t> fast_entries;
     /// Per owned row, the offset of its diagonal in the value storage.
-    std::vector<std::size_t>              diagonal_place;
-    static constexpr std::size_t no_place = ~std::size_t(0);
-    AffineConstraints<double>             increment_constraints;
-    TrilinosWrappers::SparseMatrix        matrix;
-    TrilinosWrappers::MPI::Vector         increment, rhs;
+    std::vector<std::size_t>       diagonal_place;
+    static constexpr std::size_t   no_place = ~std::size_t(0);
+    AffineConstraints<double>      increment_constraints;
+    TrilinosWrappers::SparseMatrix matrix;
+    TrilinosWrappers::MPI::Vector  increment, rhs;
     /// 1 / diagonal, 0 in the rows that are zero.
-    TrilinosWrappers::MPI::Vector         inverse_diagonal;
+    TrilinosWrappers::MPI::Vector inverse_diagonal;
   };
 } // namespace impm

@@ -85,11 +85,13 @@ namespace impm
       void
       load_cell_fields(const std::vector<std::vector<double>> &fields) override;
 
-      /// A resumed run builds a new AMG hierarchy at its first solve.
+      /// A resumed run builds a new AMG hierarchy at its first solve, and
+      /// starts its first implicit viscous solve from zero.
       void
       after_checkpoint() override
       {
         impm.pressure_problem.reset_preconditioner();
+        impm.implicit_viscosity.reset_start();
       }
 
       /// The step's stages, for the unit tests.
