@@ -65,10 +65,11 @@ namespace impm
      * velocity conditions applied, ghosted) over @p cells (owned cells of
      * @p table with points); the points of body 0 are the quadrature
      * points. The matrix's sparsity covers @p pattern_cells (owned cells, a
-     * superset of @p cells) and is rebuilt when @p cells leave it. Adds delta to the owned entries of @p velocity and, if not
-     * null, of @p velocity_star (v_e with the hanging nodes only), applies
-     * their conditions and updates their ghosts. Returns the CG iterations;
-     * a solve that does not converge is a RunFailure.
+     * superset of @p cells) and is rebuilt when @p cells leave it. Adds
+     * delta to the owned entries of @p velocity and, if not null, of
+     * @p velocity_star (v_e with the hanging nodes only), applies their
+     * conditions and updates their ghosts. Returns the CG iterations; a
+     * solve that does not converge is a RunFailure.
      */
     unsigned int
     solve(const BackgroundGrid<dim>       &grid,
