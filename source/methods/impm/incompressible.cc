@@ -234,7 +234,12 @@ namespace impm
                 << "%";
             first = false;
           }
-      out << " of the steps. Interior divergence after the "
+      out << " of the steps";
+      if (limit_counts[static_cast<unsigned int>(TimeStepLimit::viscosity)] >
+          0)
+        out << " (Incompressible/Viscous step = implicit lifts the viscous "
+               "limit)";
+      out << ". Interior divergence after the "
              "correction / before: mean "
           << std::setprecision(3)
           << impm.divergence_ratio_sum / std::max(impm.n_divergence_ratios, 1u)
