@@ -83,7 +83,9 @@ namespace impm
     const std::string alpha_text = prm.get("Hourglass damping");
     implicit_viscosity.parse_parameters(prm);
     prm.leave_subsection();
-    implicit_viscosity.enabled = implicit_viscosity.enabled && fluid.viscosity > 0;
+    // An inviscid fluid has no viscous step to take.
+    implicit_viscosity.enabled =
+      implicit_viscosity.enabled && fluid.viscosity > 0;
     set_internal_force();
     const double alpha_max = 1. / (1u << dim);
     if (hourglass.alpha > alpha_max)
