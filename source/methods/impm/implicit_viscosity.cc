@@ -37,6 +37,19 @@ namespace impm
         dst.scale(inverse);
       }
     };
+
+    /// A cell's dofs from the [vertex][component] cache in the finite
+    /// element's order (that of get_dof_indices()).
+    template <int dim, typename Array>
+    void
+    cell_dofs_in_fe_order(const BackgroundGrid<dim>            &grid,
+                          const Array                          &cached,
+                          std::vector<types::global_dof_index> &dofs)
+    {
+      for (unsigned int v = 0; v < (1u << dim); ++v)
+        for (unsigned int a = 0; a < dim; ++a)
+          dofs[grid.local_dof[v][a]] = cached[v][a];
+    }
   } // namespace
 
   template <int dim>
@@ -66,7 +79,8 @@ namespace impm
   void
   ImplicitViscosity<dim>::reinit(const BackgroundGrid<dim>       &grid,
                                  const CellTable<dim>            &table,
-                                 const std::vector<unsigned int> &pattern_cells)
+                                 const std::vector<unsigned int> &pattern_cells,
+                                 const CellDofs                  &cell_dofs)
   {
     if (generation != table.generation)
       {
@@ -102,7 +116,7 @@ namespace impm
     for (const unsigned int c : pattern_cells)
       {
         in_pattern[c] = 1;
-        grid.dof_cell(table.cells[c])->get_dof_indices(dofs);
+        cell_dofs_in_fe_order(grid, cell_dofs[c], dofs);
         increment_constraints.add_entries_local_to_global(dofs,
                                                           sparsity,
                                                           false);
@@ -142,7 +156,7 @@ namespace impm
     const unsigned int n_dofs = dofs.size();
     for (const unsigned int c : pattern_cells)
       {
-        grid.dof_cell(table.cells[c])->get_dof_indices(dofs);
+        cell_dofs_in_fe_order(grid, cell_dofs[c], dofs);
         bool fast = true;
         for (const auto i : dofs)
           if (!grid.locally_owned_dofs.is_element(i) ||
@@ -177,6 +191,7 @@ namespace impm
                                 const MaterialPoints<dim>       &points,
                                 const std::vector<unsigned int> &cells,
                                 const std::vector<unsigned int> &pattern_cells,
+                                const CellDofs                  &cell_dofs,
                                 const std::vector<unsigned int> &active_dofs,
                                 const unsigned int               n_active_owned,
                                 const Vector                    &mass,
@@ -193,7 +208,7 @@ namespace impm
       if (covered && !in_pattern[c])
         covered = false;
     if (Utilities::MPI::logical_or(!covered, grid.communicator))
-      reinit(grid, table, pattern_cells);
+      reinit(grid, table, pattern_cells, cell_dofs);
 
     using Props                       = ParticleProperties<dim>;
     constexpr unsigned int n_vertices = 1u << dim;
@@ -261,8 +276,7 @@ namespace impm
                     viscosity * ((a == e ? laplace : 0.) + g(v, w, e, a) -
                                  2. / dim * g(v, w, a, e));
             }
-        const auto dof_cell = grid.dof_cell(table.cells[c]);
-        dof_cell->get_dof_indices(dofs);
+        cell_dofs_in_fe_order(grid, cell_dofs[c], dofs);
         for (unsigned int i = 0; i < n_dofs; ++i)
           cell_velocity[i] = velocity(dofs[i]);
         cell_matrix.vmult(cell_rhs, cell_velocity);
@@ -307,9 +321,9 @@ namespace impm
 
     // Rows that no cell with fluid reached (nodes away from the fluid, on
     // any rank) are zero, with a zero right-hand side: the preconditioner
-    // is 0 there, so that delta stays what it was in them (no pass over
-    // the rows of the matrix). (Trilinos' Jacobi, with a small
-    // `min diagonal value` for them, stalled CG on 2 ranks.)
+    // is 0 there, so that delta stays what it was in them, and the matrix
+    // needs no identity rows. (Trilinos' Jacobi, with a small `min diagonal
+    // value` for them, stalled CG on 2 ranks.)
     unsigned int iterations = 0;
     const double rhs_norm   = rhs.l2_norm();
     assembly_time += timer.wall_time();

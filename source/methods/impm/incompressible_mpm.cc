@@ -402,6 +402,7 @@ namespace impm
                                  points,
                                  mpm.occupied_cells(),
                                  level_set.owned_region,
+                                 cell_dofs,
                                  mpm.active_dofs(),
                                  mpm.n_active_owned,
                                  mpm.mass,

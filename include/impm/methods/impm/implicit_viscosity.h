@@ -49,6 +49,10 @@ namespace impm
   {
   public:
     using Vector = LinearAlgebra::distributed::Vector<double>;
+    /// Per cell of the table, its velocity dofs [vertex][component]
+    /// (IncompressibleMPM's cache).
+    using CellDofs = std::vector<
+      std::array<std::array<types::global_dof_index, dim>, (1u << dim)>>;
 
     /// `Viscous step` in the subsection the caller has entered
     /// (Incompressible).
@@ -64,7 +68,8 @@ namespace impm
      * v* from the prediction @p velocity (v_e = v^n + dt f_ext / m with the
      * velocity conditions applied, ghosted) over @p cells (owned cells of
      * @p table with points); the points of body 0 are the quadrature
-     * points. The matrix's sparsity covers @p pattern_cells (owned cells, a
+     * points; @p cell_dofs are the cells' dofs. The matrix's sparsity
+     * covers @p pattern_cells (owned cells, a
      * superset of @p cells) and is rebuilt when @p cells leave it. Adds
      * delta to the owned entries of @p velocity and, if not null, of
      * @p velocity_star (v_e with the hanging nodes only), applies their
@@ -77,6 +82,7 @@ namespace impm
           const MaterialPoints<dim>       &points,
           const std::vector<unsigned int> &cells,
           const std::vector<unsigned int> &pattern_cells,
+          const CellDofs                  &cell_dofs,
           const std::vector<unsigned int> &active_dofs,
           const unsigned int               n_active_owned,
           const Vector                    &mass,
@@ -116,7 +122,8 @@ namespace impm
     void
     reinit(const BackgroundGrid<dim>       &grid,
            const CellTable<dim>            &table,
-           const std::vector<unsigned int> &pattern_cells);
+           const std::vector<unsigned int> &pattern_cells,
+           const CellDofs                  &cell_dofs);
 
     unsigned int generation = ~0u;
     /// Per cell of the table: whether the sparsity covers it.
