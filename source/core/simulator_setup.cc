@@ -22,6 +22,7 @@ namespace impm
     else
       {
         grid.create_triangulation();
+        adaptive.partition_for_seeding(grid, points);
         grid.setup_dofs();
         points.seed(grid, bodies.reference_densities());
       }
@@ -129,9 +130,10 @@ namespace impm
             flagged =
               adaptive.flag_cells(grid, cells, level_set, points, initial);
           }
-        // Repartition on its own only when the points are out of balance.
-        if (!flagged && !(parallel && adaptive.imbalance(grid, points) >
-                                        (initial ? 1.0 : 1.1)))
+        // Repartition on its own only when the points are out of balance,
+        // at the set-up too: there they were seeded on cells partitioned by
+        // their expected count (partition_for_seeding).
+        if (!flagged && !(parallel && adaptive.imbalance(grid, points) > 1.1))
           break;
         if (!flagged)
           for (const auto &cell :

@@ -61,11 +61,55 @@ namespace impm
                       << std::setprecision(3) << checkpoint.last_size / 1e6
                       << " MB in " << format_seconds(checkpoint.last_write_time)
                       << std::endl;
+    print_partition();
     // Where the time went (collective: min, mean and max over the ranks).
     timer.print_wall_time_statistics(communicator);
   }
 
+  template <int dim>
+  void
+  Simulator<dim>::print_partition() const
+  {
+    // What the ranks own and what they hold of their neighbours' at the end:
+    // the ghost cells and ghost nodes are what the exchanges of the step move
+    // (doc/performance.md, "Weak scaling and a model of many ranks").
+    const unsigned int n_ranks = Utilities::MPI::n_mpi_processes(communicator);
+    if (n_ranks == 1)
+      return;
+    unsigned long long owned_cells = 0, ghost_cells = 0;
+    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+      if (cell->is_locally_owned())
+        ++owned_cells;
+      else if (cell->is_ghost())
+        ++ghost_cells;
+    const unsigned long long owned_nodes =
+      grid.locally_owned_dofs.n_elements() / dim;
+    const unsigned long long ghost_nodes =
+      grid.locally_relevant_dofs.n_elements() / dim - owned_nodes;
+    const std::vector<unsigned long long> local = {
+      owned_cells,
+      ghost_cells,
+      owned_nodes,
+      ghost_nodes,
+      points.handler.n_locally_owned_particles()};
+    std::vector<unsigned long long> most(local.size()), least(local.size());
+    Utilities::MPI::max(local, communicator, most);
+    Utilities::MPI::min(local, communicator, least);
+    if (Utilities::MPI::this_mpi_process(communicator) == 0)
+      {
+        const char *names[] = {
+          "owned cells", "ghost cells", "owned nodes", "ghost nodes", "points"};
+        progress_stream << "impm: per rank (min - max over " << n_ranks
+                        << " ranks):";
+        for (unsigned int i = 0; i < local.size(); ++i)
+          progress_stream << (i == 0 ? " " : ", ") << least[i] << " - "
+                          << most[i] << " " << names[i];
+        progress_stream << std::endl;
+      }
+  }
+
 #define IMPM_INSTANTIATE(dim) \
+  template void Simulator<dim>::print_partition() const; \
   template void Simulator<dim>::print_summary() const;
   IMPM_INSTANTIATE(1)
   IMPM_INSTANTIATE(2)

@@ -144,6 +144,32 @@ namespace impm
   }
 
   template <int dim>
+  void
+  AdaptiveRefinement<dim>::partition_for_seeding(
+    BackgroundGrid<dim>       &grid,
+    const MaterialPoints<dim> &points) const
+  {
+    if constexpr (dim > 1)
+      {
+        if (Utilities::MPI::n_mpi_processes(grid.communicator) == 1)
+          return;
+        using cell_iterator = typename Triangulation<dim>::cell_iterator;
+        using CellStatus    = typename Triangulation<dim>::CellStatus;
+        auto &triangulation =
+          dynamic_cast<parallel::distributed::Triangulation<dim> &>(
+            grid.get_triangulation());
+        const boost::signals2::scoped_connection weights =
+          triangulation.signals.weight.connect(
+            [&](const cell_iterator &cell, const CellStatus) -> unsigned int {
+              return cell_weight(points.expected_points(grid, cell));
+            });
+        triangulation.repartition();
+      }
+    (void)grid;
+    (void)points;
+  }
+
+  template <int dim>
   bool
   AdaptiveRefinement<dim>::flag_cells(const BackgroundGrid<dim> &grid,
                                       const CellTable<dim>      &table,

@@ -186,6 +186,21 @@ namespace impm
   }
 
   template <int dim>
+  unsigned int
+  MaterialPoints<dim>::expected_points(
+    const BackgroundGrid<dim>                              &grid,
+    const typename Triangulation<dim>::cell_iterator &cell) const
+  {
+    if (grid.is_solid(cell))
+      return 0;
+    const Point<dim> centre = cell->center();
+    for (const auto &body : bodies)
+      if (body->particle_file.empty() && body->region.value(centre) > 0.5)
+        return Utilities::pow(particles_per_cell, dim);
+    return 0;
+  }
+
+  template <int dim>
   bool
   MaterialPoints<dim>::claimed_by_later_body(const unsigned int body,
                                              const Point<dim>  &position) const

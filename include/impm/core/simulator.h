@@ -132,6 +132,10 @@ namespace impm
     stop_on_signal(const bool output_written, const bool checkpoint_written);
     void
     print_summary() const;
+    /// On more than one rank: the owned and ghost cells and nodes and the
+    /// points per rank, their least and largest.
+    void
+    print_partition() const;
 
     /// The cell fields of the present state (fluids).
     void

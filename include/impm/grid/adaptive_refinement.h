@@ -106,6 +106,17 @@ namespace impm
       return std::max(minimum_level, -static_cast<int>(grid.base_level));
     }
 
+    /**
+     * On more than one rank, before the points are seeded: repartitions the
+     * cells of @p grid by cell_weight() of the points they will get
+     * (MaterialPoints::expected_points()), so that each rank seeds its own
+     * share instead of handing half its points to another (a transfer that
+     * cost 3 times the seeding; doc/performance.md, "Weak scaling").
+     */
+    void
+    partition_for_seeding(BackgroundGrid<dim>       &grid,
+                          const MaterialPoints<dim> &points) const;
+
     /// Connects the partition weights (points per cell) to the
     /// triangulation of @p grid; call once the points are seeded.
     void

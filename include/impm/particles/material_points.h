@@ -47,6 +47,14 @@ namespace impm
     void
     seed(const BackgroundGrid<dim> &grid, const std::vector<double> &densities);
 
+    /// How many points seed() will put into @p cell, estimated at its
+    /// centre: Particles per cell^dim where a regularly seeded body's Region
+    /// holds the centre, 0 elsewhere and for the bodies of a Particle file.
+    /// Exact where the Regions' edges follow the cells' faces.
+    unsigned int
+    expected_points(const BackgroundGrid<dim>                              &grid,
+                    const typename Triangulation<dim>::cell_iterator &cell) const;
+
     /// Attaches the (empty) handler to @p grid's triangulation; seed()
     /// starts with it, a resumed run (Checkpoint) loads the points into it.
     void
