@@ -622,7 +622,18 @@ namespace impm
     };
     for (const Move &m : moves)
       insert(m.cell, buffer.data() + m.data);
-    if (Utilities::MPI::n_mpi_processes(grid.communicator) > 1)
+    // The sort's one reduction (issue 21, item 3): the points removed
+    // through open faces, those that changed cells (for the compaction
+    // below), whether any crosses ranks (the exchange, itself collective,
+    // runs only then) and whether any failed.
+    const std::vector<unsigned long long> local = {
+      removed,
+      leaving.size(),
+      to_rank.empty() ? 0ull : 1ull,
+      failure.str().empty() ? 0ull : 1ull};
+    std::vector<unsigned long long> everywhere(local.size());
+    Utilities::MPI::sum(local, grid.communicator, everywhere);
+    if (everywhere[2] > 0)
       {
         const auto received =
           Utilities::MPI::some_to_some(grid.communicator, to_rank);
@@ -639,8 +650,7 @@ namespace impm
               insert(cell->active_cell_index(), data.data() + i + n_id);
             }
       }
-    const unsigned long long removed_everywhere =
-      Utilities::MPI::sum(removed, grid.communicator);
+    const unsigned long long removed_everywhere = everywhere[0];
     if (removed_everywhere > 0)
       handler.update_cached_numbers();
 
@@ -649,9 +659,7 @@ namespace impm
     // compaction costs about a step's particle pass, so it runs once a
     // quarter of the points moved. (Counted over all ranks: a checkpoint
     // restores the count, so that a resumed run compacts at the same steps.)
-    moved_since_compaction +=
-      Utilities::MPI::sum(static_cast<unsigned long long>(leaving.size()),
-                          grid.communicator);
+    moved_since_compaction += everywhere[1];
     if (moved_since_compaction > 0.25 * handler.n_global_particles())
       {
         compact(table);
@@ -661,8 +669,7 @@ namespace impm
     n_removed_total += removed_everywhere;
     // The messages are gathered only when there is one: the gather of
     // strings costs more than the rest of the sort of a small scene.
-    if (Utilities::MPI::max(failure.str().empty() ? 0u : 1u,
-                            grid.communicator) > 0)
+    if (everywhere[3] > 0)
       {
         const std::vector<std::string> messages =
           Utilities::MPI::all_gather(grid.communicator, failure.str());
