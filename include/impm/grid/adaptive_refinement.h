@@ -110,8 +110,9 @@ namespace impm
      * On more than one rank, before the points are seeded: repartitions the
      * cells of @p grid by cell_weight() of the points they will get
      * (MaterialPoints::expected_points()), so that each rank seeds its own
-     * share instead of handing half its points to another (a transfer that
-     * cost 3 times the seeding; doc/performance.md, "Weak scaling").
+     * share instead of handing half its points to another (a transfer of
+     * 3.3 us per point that doubled the peak memory; doc/performance.md,
+     * "Weak scaling").
      */
     void
     partition_for_seeding(BackgroundGrid<dim>       &grid,
