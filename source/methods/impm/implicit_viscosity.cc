@@ -38,6 +38,21 @@ namespace impm
       }
     };
 
+    /// The start of @p A's value storage (row 0's view), which holds every
+    /// row's values in one array once the storage is optimized; nullptr
+    /// otherwise.
+    double *
+    value_storage(Epetra_CrsMatrix &A)
+    {
+      double *values    = nullptr;
+      int    *columns   = nullptr;
+      int     n_entries = 0;
+      if (!A.StorageOptimized() || A.NumMyRows() == 0 ||
+          A.ExtractMyRowView(0, n_entries, values, columns) != 0)
+        return nullptr;
+      return values;
+    }
+
     /// A cell's dofs from the [vertex][component] cache in the finite
     /// element's order (that of get_dof_indices()).
     template <int dim, typename Array>
@@ -134,14 +149,11 @@ namespace impm
     fast_entries.clear();
     diagonal_place.clear();
     auto &A = const_cast<Epetra_CrsMatrix &>(matrix.trilinos_matrix());
-    if (!A.StorageOptimized())
+    const double *const base = value_storage(A);
+    if (base == nullptr)
       return;
-    double *base      = nullptr;
-    int    *columns   = nullptr;
-    int     n_entries = 0;
-    if (A.NumMyRows() == 0 ||
-        A.ExtractMyRowView(0, n_entries, base, columns) != 0)
-      return;
+    int *columns   = nullptr;
+    int  n_entries = 0;
     // The diagonal's place in every owned row (none: a row without entries).
     diagonal_place.assign(A.NumMyRows(), no_place);
     for (int row = 0; row < A.NumMyRows(); ++row)
@@ -231,13 +243,7 @@ namespace impm
     rhs    = 0;
     // The matrix's storage, for fast_entries and diagonal_place.
     auto   &A      = const_cast<Epetra_CrsMatrix &>(matrix.trilinos_matrix());
-    double *values = nullptr;
-    if (!diagonal_place.empty())
-      {
-        int  n_entries = 0;
-        int *columns   = nullptr;
-        A.ExtractMyRowView(0, n_entries, values, columns);
-      }
+    double *values = diagonal_place.empty() ? nullptr : value_storage(A);
     for (const unsigned int c : cells)
       {
         std::array<double, dim> inverse_h;
