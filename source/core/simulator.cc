@@ -355,6 +355,36 @@ namespace impm
             " needs Method = iMPM (the ghost-fluid surface pressure); WCMPM "
             "takes 0.");
       }
+    // F is on the points of finite-strain bodies only.
+    const auto &fields = postprocessors.output_fields;
+    if (std::find(fields.begin(), fields.end(), "deformation_gradient") !=
+          fields.end() &&
+        !bodies.needs_deformation_gradient())
+      {
+        prm.enter_subsection("Postprocess");
+        const std::string value = prm.get("Output fields");
+        prm.leave_subsection();
+        throw InputError(
+          "Postprocess/Output fields = " + value +
+          ": deformation_gradient needs a finite-strain body (Material/Model "
+          "= neo-Hookean or St. Venant-Kirchhoff), whose points carry F; "
+          "this scene has none.");
+      }
+    // The damping is the explicit solids' dynamic relaxation: in a fluid
+    // method it would damp the fluid, and seed 2's eigenvalue problem is
+    // undamped.
+    if (time_stepping.mass_damping > 0 && (parameters.fluid() || stability))
+      {
+        prm.enter_subsection("Time stepping");
+        const std::string value = prm.get("Mass damping");
+        prm.leave_subsection();
+        throw InputError("Time stepping/Mass damping = " + value +
+                         " needs Method = explicit and Mode = simulation, "
+                         "not " +
+                         (stability ? std::string("Mode = stability analysis")
+                                    : "Method = " + name) +
+                         "; 0 turns it off.");
+      }
     if (adaptive.enabled)
       {
         std::string why;

@@ -131,6 +131,17 @@ namespace impm
       "0",
       Patterns::Double(0),
       "A constant time step (s); 0 means adaptive (CFL x critical).");
+    prm.declare_entry(
+      "Mass damping",
+      "0",
+      Patterns::Double(0),
+      "Method = explicit: the mass-proportional damping coefficient c (1/s) "
+      "of the grid update, m dv/dt = f - c m v, backward Euler in the "
+      "damping (stable for every c dt): a dynamic relaxation that brings a "
+      "solid to its static state without changing it (Turek & Hron's CSM1, "
+      "doc/solids_and_fsi.md). A free body's velocity decays as exp(-c t); "
+      "c = 2 omega damps a mode of angular frequency omega critically. 0: "
+      "no damping.");
     prm.leave_subsection();
   }
 
@@ -154,6 +165,7 @@ namespace impm
     cfl_number               = prm.get_double("CFL number");
     maximum_time_step        = prm.get_double("Maximum time step");
     fixed_time_step          = prm.get_double("Fixed time step");
+    mass_damping             = prm.get_double("Mass damping");
     prm.leave_subsection();
     require_positive("Time stepping/CFL number", cfl_number);
     require_positive("Time stepping/Maximum time step", maximum_time_step);

@@ -47,19 +47,23 @@ namespace impm
       "(parallel HDF5, one file for all ranks) with particles.xdmf and "
       "grid.xdmf for ParaView (Xdmf reader); none: only statistics.csv.");
     {
-      std::string groups, all;
+      std::string groups, all, defaults;
       for (const std::string &group : VTU::point_field_groups())
         {
           groups += (groups.empty() ? "" : "|") + group;
           all += (all.empty() ? "" : ", ") + group;
         }
+      for (const std::string &group : VTU::default_point_fields())
+        defaults += (defaults.empty() ? "" : ", ") + group;
       prm.declare_entry(
         "Output fields",
-        all,
+        defaults,
         Patterns::MultipleSelection(groups),
         "The point fields of the particle frames (vtu and hdf5), a list of " +
           all +
-          " (stress: all its components); the points' positions are always "
+          " (stress: all its components; deformation_gradient: F's "
+          "components F_xx, F_xy, ... and J = det F, for the points of a "
+          "finite-strain body only); the points' positions are always "
           "written. A large run keeps its frames small with fewer fields. "
           "The grid frames hold all grid fields.");
     }

@@ -127,7 +127,8 @@ namespace impm
     } // namespace
 
     /// The points' scalar fields after the velocity, as doc/output.md names
-    /// them: pressure, the stress components, material_id, rank, id.
+    /// them: pressure, the stress components, F's components and J,
+    /// material_id, rank, id.
     template <int dim>
     std::vector<std::string>
     point_scalar_names()
@@ -141,12 +142,28 @@ namespace impm
             SymmetricTensor<2, dim>::unrolled_to_component_indices(i);
           names.push_back(std::string("stress_") + axes[ij[0]] + axes[ij[1]]);
         }
-      names.insert(names.end(), {"material_id", "rank", "id"});
+      // Row-major, as the points store F.
+      for (unsigned int i = 0; i < dim; ++i)
+        for (unsigned int j = 0; j < dim; ++j)
+          names.push_back(std::string("F_") + axes[i] + axes[j]);
+      names.insert(names.end(), {"J", "material_id", "rank", "id"});
       return names;
     }
 
     std::vector<std::string>
     point_field_groups()
+    {
+      return {"velocity",
+              "pressure",
+              "stress",
+              "deformation_gradient",
+              "material_id",
+              "rank",
+              "id"};
+    }
+
+    std::vector<std::string>
+    default_point_fields()
     {
       return {"velocity", "pressure", "stress", "material_id", "rank", "id"};
     }
@@ -159,7 +176,10 @@ namespace impm
       is_selected(const PointFieldSelection &selected, const std::string &name)
       {
         const std::string group =
-          name.rfind("stress_", 0) == 0 ? "stress" : name;
+          name.rfind("stress_", 0) == 0
+            ? "stress"
+            : (name.rfind("F_", 0) == 0 || name == "J" ? "deformation_gradient"
+                                                       : name);
         return std::find(selected.begin(), selected.end(), group) !=
                selected.end();
       }
@@ -186,6 +206,15 @@ namespace impm
         {"velocity", width, std::vector<float>(width * n)}};
       for (const std::string &name : names)
         fields.push_back({name, 1, std::vector<float>(n)});
+      // F and J only when chosen: the points carry F only with a
+      // finite-strain body (the Simulator checks the choice).
+      constexpr unsigned int nF = dim * dim;
+      const bool with_F         = is_selected(selected, "deformation_gradient");
+      AssertThrow(!with_F ||
+                    points.n_properties_per_point() == Props::max_n_properties,
+                  ExcInternalError());
+      for (unsigned int c = 0; c <= nF && !with_F; ++c)
+        fields[2 + nt + c].values.clear();
       // The id is written as an integer: a Float32 holds integers exactly
       // only to 2^24 = 16.7 million.
       arrays.with_ids = is_selected(selected, "id");
@@ -203,8 +232,17 @@ namespace impm
           fields[1].values[i] = -trace(sigma) / dim;
           for (unsigned int c = 0; c < nt; ++c)
             fields[2 + c].values[i] = props[Props::stress + c];
-          fields[2 + nt].values[i] = props[Props::material_id];
-          fields[3 + nt].values[i] = rank;
+          if (with_F)
+            {
+              for (unsigned int c = 0; c < nF; ++c)
+                fields[2 + nt + c].values[i] =
+                  props[Props::deformation_gradient + c];
+              fields[2 + nt + nF].values[i] =
+                determinant(read_deformation_gradient<dim>(
+                  &props[Props::deformation_gradient]));
+            }
+          fields[3 + nt + nF].values[i] = props[Props::material_id];
+          fields[4 + nt + nF].values[i] = rank;
           if (arrays.with_ids)
             arrays.ids[i] = particle.get_id();
           ++i;
@@ -377,11 +415,14 @@ namespace impm
       out << "  </PUnstructuredGrid>\n</VTKFile>\n";
     }
 
-#define IMPM_INSTANTIATE(dim)                                                           \
-  template std::vector<std::string> point_scalar_names<dim>();                          \
-  template std::vector<Declaration> point_declarations<dim>(const PointFieldSelection &); \
-  template PointArrays point_arrays<dim>(const MaterialPoints<dim> &, const unsigned int, const PointFieldSelection &); \
-  template void                     write_points<dim>(std::ostream &,                   \
+#define IMPM_INSTANTIATE(dim)                                              \
+  template std::vector<std::string> point_scalar_names<dim>();             \
+  template std::vector<Declaration> point_declarations<dim>(               \
+    const PointFieldSelection &);                                          \
+  template PointArrays point_arrays<dim>(const MaterialPoints<dim> &,      \
+                                         const unsigned int,               \
+                                         const PointFieldSelection &);     \
+  template void        write_points<dim>(std::ostream &,                   \
                                   const MaterialPoints<dim> &,      \
                                   const unsigned int,               \
                                   const PointFieldSelection &);     \

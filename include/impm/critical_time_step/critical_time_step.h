@@ -184,6 +184,8 @@ namespace impm
     CriticalTimeStepFormula formula = CriticalTimeStepFormula::original;
     bool                    sound_speed_modification = false;
     double                  cfl_number               = 0.5;
+    /// `Time stepping/Mass damping`: c (1/s) of ExplicitMPM::mass_damping.
+    double mass_damping = 0;
     double                  maximum_time_step        = 0;
     double                  fixed_time_step          = 0;
 

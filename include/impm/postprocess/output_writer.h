@@ -55,7 +55,7 @@ namespace impm
                  const OutputFormat               format = OutputFormat::vtu,
                  const unsigned int               outputs_per_grid_frame = 1,
                  const VTU::PointFieldSelection  &point_fields =
-                   VTU::point_field_groups());
+                   VTU::default_point_fields());
 
     /// True when the next write() is to write a grid frame: with every
     /// outputs_per_grid_frame-th output, and with a @p last state's (the

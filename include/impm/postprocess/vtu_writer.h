@@ -30,8 +30,9 @@ namespace impm
     };
 
     /// The points' scalar fields after the velocity, as doc/output.md names
-    /// them: pressure, the stress components, material_id, rank, id (the
-    /// last an Int64 array in the VTU files).
+    /// them: pressure, the stress components, the deformation gradient's
+    /// components F_xx, F_xy, ... (row-major) and J = det F, material_id,
+    /// rank, id (the last an Int64 array in the VTU files).
     template <int dim>
     std::vector<std::string>
     point_scalar_names();
@@ -40,10 +41,16 @@ namespace impm
     /// point_field_groups(); "stress" stands for all stress components.
     using PointFieldSelection = std::vector<std::string>;
 
-    /// velocity, pressure, stress, material_id, rank, id: the choices of
-    /// Postprocess/Output fields, in the order the frames hold them.
+    /// velocity, pressure, stress, deformation_gradient, material_id,
+    /// rank, id: the choices of Postprocess/Output fields, in the order the
+    /// frames hold them. deformation_gradient (F's components and J) needs
+    /// points that carry F (a finite-strain body).
     std::vector<std::string>
     point_field_groups();
+
+    /// The choices but deformation_gradient: Output fields' default.
+    std::vector<std::string>
+    default_point_fields();
 
     /// The arrays of the material points owned by this rank, which the VTU
     /// and the HDF5 frames write (doc/output.md, "Point fields"): 3

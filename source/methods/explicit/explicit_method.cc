@@ -11,6 +11,7 @@ namespace impm
       // The formula's per-cell sums come with the step's first P2G.
       if (scene.time_stepping.fixed_time_step == 0)
         this->mpm.time_step_sums = &scene.time_stepping;
+      this->mpm.mass_damping = scene.time_stepping.mass_damping;
     }
 
     template <int dim>

@@ -207,6 +207,9 @@ namespace impm
     PhaseTimer   phase(timer, "grid update");
     unsigned int n_bad = 0;
     // Outside the region every entry is zero, velocities included.
+    // Mass damping, backward Euler in it (mass_damping's comment).
+    const double damping = 1. / (1. + mass_damping * dt);
+    point_damping        = 1. - damping;
     for (unsigned int a = 0; a < n_active_owned; ++a)
       {
         const unsigned int k = active[a];
@@ -226,7 +229,7 @@ namespace impm
                 : m;
             if (m_update == m)
               velocity_new.local_element(k) =
-                v_old + dt * force.local_element(k) / m;
+                (v_old + dt * force.local_element(k) / m) * damping;
             else
               {
                 // The floor holds the internal force only: the body force
@@ -304,9 +307,16 @@ namespace impm
         update_particle_stress(
           props, values.gradient, dt, it->get_id(), inverted);
       // FLIP velocity and position in the new grid velocity (seed 1
-      // eq. 16-17; seed 2 eq. 9).
+      // eq. 16-17; seed 2 eq. 9). With mass damping, the point's own
+      // velocity is damped as the grid's was: v_p + increment + k (sum_I
+      // N_Ip v_I^old - v_p) is (v_p + dt sum_I N_Ip f_I / m_I) / (1 + c dt);
+      // the FLIP increment alone would keep the part of v_p that the grid
+      // does not see (mass_damping's comment).
       for (unsigned int a = 0; a < dim; ++a)
-        props[Props::velocity + a] += values.increment[a];
+        props[Props::velocity + a] +=
+          values.increment[a] +
+          point_damping * (values.velocity[a] - values.increment[a] -
+                           props[Props::velocity + a]);
       // A wall with a velocity condition is not crossed: a point near it
       // may still step past it by a little, with GIMP (whose weights reach
       // past the wall nodes) or a large CFL number.
@@ -581,13 +591,15 @@ namespace impm
     // Mass and forces in the moved cells, and the formula's sums.
     particle_to_grid(/*forces=*/true, /*collect=*/true);
     choose();
-    unsigned int n_bad = 0;
+    unsigned int n_bad   = 0;
+    const double damping = 1. / (1. + mass_damping * dt_velocity);
     for (unsigned int k = 0; k < mass.locally_owned_size(); ++k)
       {
         const double m = mass.local_element(k);
         velocity.local_element(k) =
-          m > 0 ? velocity.local_element(k) +
-                    dt_velocity * force.local_element(k) / m
+          m > 0 ? (velocity.local_element(k) +
+                   dt_velocity * force.local_element(k) / m) *
+                    damping
                 : 0.; // eq. 10
         if (!std::isfinite(velocity.local_element(k)))
           ++n_bad;

@@ -261,6 +261,17 @@ namespace impm
     /// viscosity).
     double viscosity = 0;
 
+    /// Method = explicit: the mass-proportional damping coefficient c
+    /// (1/s). The grid update solves m dv/dt = f - c m v backward Euler in
+    /// the damping, v_new = (v_old + dt f / m) / (1 + c dt): stable for any
+    /// c dt, and a static state (f = 0, v = 0) is unchanged by it
+    /// (doc/solids_and_fsi.md, "Turek & Hron CSM1"). G2P damps each point's
+    /// own velocity the same way, (v_p + dt sum_I N_Ip f_I / m_I) /
+    /// (1 + c dt): the FLIP increment of the damped grid velocity alone
+    /// would leave the part of v_p that the grid does not represent
+    /// undamped (measured: the CSM1 beam kept 0.9 mJ of it, 16 mm/s).
+    double mass_damping = 0;
+
     /// The run's per-phase timer (P2G, grid update, stress update, G2P,
     /// sort); none when null.
     TimerOutput *timer = nullptr;
@@ -371,6 +382,10 @@ namespace impm
     std::vector<unsigned int> active;
     std::vector<unsigned int> dof_marks;
     unsigned int              mark_value = 0;
+    /// c dt / (1 + c dt) of the last update_grid(): G2P's damping of the
+    /// points' own velocity (mass_damping).
+    double point_damping = 0;
+
 
     /// Whether the last P2G collected viscous_diagonal.
     bool                                             viscous_floor = false;
