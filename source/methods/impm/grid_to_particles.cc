@@ -121,6 +121,18 @@ namespace impm
   }
 
   template <int dim>
+  Point<dim>
+  IncompressibleMPM<dim>::rk3_position(const unsigned int    c,
+                                       const Point<dim>     &x0,
+                                       const Tensor<1, dim> &v0,
+                                       const double          dt) const
+  {
+    const Point<dim> x1 = x0 + dt * v0;
+    const Point<dim> x2 = 0.75 * x0 + 0.25 * (x1 + dt * velocity_at(c, x1));
+    return (1. / 3.) * x0 + (2. / 3.) * (x2 + dt * velocity_at(c, x2));
+  }
+
+  template <int dim>
   void
   IncompressibleMPM<dim>::grid_to_particles(const double dt)
   {
@@ -160,12 +172,8 @@ namespace impm
       largest_increment =
         std::max(largest_increment, values.increment.norm_square());
 
-      // RK3-TVD in the (frozen) new grid velocity.
       const Point<dim> x0 = it->get_location();
-      const Point<dim> x1 = x0 + dt * values.velocity;
-      const Point<dim> x2 = 0.75 * x0 + 0.25 * (x1 + dt * velocity_at(c, x1));
-      Point<dim> x =
-        (1. / 3.) * x0 + (2. / 3.) * (x2 + dt * velocity_at(c, x2));
+      Point<dim>       x  = rk3_position(c, x0, values.velocity, dt);
       for (unsigned int d = 0; d < dim; ++d)
         {
           if (closed[2 * d] && x[d] < grid.lower_corner[d] &&
@@ -247,6 +255,7 @@ namespace impm
 #define IMPM_INSTANTIATE(dim) \
   template void IncompressibleMPM<dim>::extrapolate_velocity(const bool); \
   template Tensor<1, dim> IncompressibleMPM<dim>::velocity_at(const unsigned int, const Point<dim> &) const; \
+  template Point<dim> IncompressibleMPM<dim>::rk3_position(const unsigned int, const Point<dim> &, const Tensor<1, dim> &, const double) const; \
   template void IncompressibleMPM<dim>::grid_to_particles(const double);
   IMPM_INSTANTIATE(1)
   IMPM_INSTANTIATE(2)

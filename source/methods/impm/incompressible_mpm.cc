@@ -446,7 +446,7 @@ namespace impm
           gradient.local_element(k);
     grid.local_velocity_constraints.distribute(v);
     v.update_ghost_values();
-    const double dt_taken = shorten_step(dt);
+    double dt_taken = shorten_step(dt);
 
     // How far the nodal correction is from a projection: the divergence
     // at the centres of the interior fluid cells before and after.
@@ -484,6 +484,7 @@ namespace impm
     {
       PhaseTimer phase(mpm.timer, "G2P");
       extrapolate_velocity(true); // applies the velocity conditions
+      dt_taken = shorten_path(dt_taken);
       grid_to_particles(dt_taken);
     }
     {

@@ -93,24 +93,69 @@ namespace impm
 
   template <int dim>
   double
+  IncompressibleMPM<dim>::crossing_bound() const
+  {
+    // The Q1 velocity anywhere is a convex combination of nodal values,
+    // which are zero outside the active region, so the region's largest
+    // nodal speed over the smallest occupied cell bounds the cells a point,
+    // or an RK3 stage of it a cell on, moves per second: in almost every
+    // step this cheap bound shows that no point crosses a cell, and the
+    // points need not be visited.
+    const Vector &v               = mpm.velocity_new;
+    double        largest_speed   = 0;
+    double        smallest_extent = std::numeric_limits<double>::max();
+    for (const unsigned int k : mpm.active_dofs())
+      largest_speed = std::max(largest_speed, std::abs(v.local_element(k)));
+    for (const unsigned int c : mpm.occupied_cells())
+      for (unsigned int d = 0; d < dim; ++d)
+        smallest_extent = std::min(smallest_extent, table.extents[c][d]);
+    return Utilities::MPI::max(largest_speed / smallest_extent,
+                               table.communicator);
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::check_not_blown_up(const double cells,
+                                             const double dt) const
+  {
+    // Ten cells is no longer an underestimated acceleration but a flow that
+    // has blown up within the step.
+    if (cells <= 10)
+      return;
+    std::ostringstream moved;
+    moved << std::setprecision(3) << cells;
+    throw RunFailure(
+      "after the pressure solve the grid velocity would carry material "
+      "points across " +
+      moved.str() + " cells in the step of dt = " + Utilities::to_string(dt) +
+      " s (the step was chosen for " + Utilities::to_string(shorten_to_cfl) +
+      "): the pressure has blown up and the flow is unstable.");
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::scale_increment(const double ratio)
+  {
+    // v^{n+1} - v^n is linear in dt (gravity, viscous force, and the
+    // pressure of (rho / dt) div v*, up to the correction of div v^n).
+    Vector &v = mpm.velocity_new;
+    v.zero_out_ghost_values();
+    for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
+      if (const unsigned int k = mpm.active_dofs()[a];
+          mpm.mass.local_element(k) > 0)
+        v.local_element(k) =
+          mpm.velocity_old.local_element(k) +
+          ratio * (v.local_element(k) - mpm.velocity_old.local_element(k));
+    grid.local_velocity_constraints.distribute(v);
+    v.update_ghost_values();
+  }
+
+  template <int dim>
+  double
   IncompressibleMPM<dim>::shorten_step(const double dt)
   {
-    if (!(shorten_to_cfl > 0))
-      return dt;
-    Vector &v = mpm.velocity_new;
-    // The Q1 velocity at a point of a cell is a convex combination of the
-    // cell's vertex values, so the vertices bound it: in almost every step
-    // this cheap bound shows that no point crosses a cell, and the points
-    // need not be visited.
-    double bound = 0;
-    for (const unsigned int c : mpm.occupied_cells())
-      for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
-        for (unsigned int d = 0; d < dim; ++d)
-          bound = std::max(bound,
-                           std::abs(v(cell_dofs[c][vertex][d])) /
-                             table.extents[c][d]);
-    bound = Utilities::MPI::max(bound, table.communicator);
-    if (!(bound * dt > 1))
+    step_shortened = false;
+    if (!(shorten_to_cfl > 0) || !(crossing_bound() * dt > 1))
       return dt;
     // The largest |v_d^{n+1}(x_p)| / h_d of the grid velocity at the
     // points: the cells per second they will move. (A node's own velocity
@@ -128,41 +173,74 @@ namespace impm
     speed = Utilities::MPI::max(speed, table.communicator);
     if (!(speed * dt > 1))
       return dt;
-    // Ten cells is no longer an underestimated acceleration but a flow that
-    // has blown up within the step.
-    if (!(speed * dt <= 10))
-      {
-        std::ostringstream moved;
-        moved << std::setprecision(3) << speed * dt;
-        throw RunFailure(
-          "after the pressure solve the grid velocity would carry material "
-          "points across " +
-          moved.str() + " cells in the step of dt = " +
-          Utilities::to_string(dt) + " s (the step was chosen for " +
-          Utilities::to_string(shorten_to_cfl) +
-          "): the pressure has blown up and the flow is unstable.");
-      }
-    // v^{n+1} - v^n is linear in dt (gravity, viscous force, and the
-    // pressure of (rho / dt) div v*, up to the correction of div v^n).
-    const double ratio = shorten_to_cfl / (speed * dt);
-    v.zero_out_ghost_values();
-    for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
-      if (const unsigned int k = mpm.active_dofs()[a];
-          mpm.mass.local_element(k) > 0)
-        v.local_element(k) =
-          mpm.velocity_old.local_element(k) +
-          ratio * (v.local_element(k) - mpm.velocity_old.local_element(k));
-    grid.local_velocity_constraints.distribute(v);
-    v.update_ghost_values();
+    check_not_blown_up(speed * dt, dt);
+    // A point crosses at most one cell, whatever the CFL number.
+    const double ratio = std::min(shorten_to_cfl, 1.) / (speed * dt);
+    scale_increment(ratio);
+    step_shortened = true;
     ++n_shortened_steps;
     return ratio * dt;
+  }
+
+  template <int dim>
+  double
+  IncompressibleMPM<dim>::shorten_path(const double dt)
+  {
+    if (!(shorten_to_cfl > 0) || !(crossing_bound() * dt > 1))
+      return dt;
+    // The largest move of a point along its RK3 path in cells, as G2P
+    // will take it. Its stages see the velocity a cell on, which the
+    // point's own speed in shorten_step() does not: at CFL 0.8 to 2 the
+    // path crossed 1.01-1.06 cells where the point's speed stayed within
+    // one (the Lobovsky dam break on 0.023 m cells; doc/
+    // incompressible_mpm.md, "The time step").
+    const auto largest_move = [&](const double step) {
+      double move = 0;
+      for (const unsigned int c : mpm.occupied_cells())
+        for (const auto &particle :
+             points.handler.particles_in_cell(table.cells[c]))
+          {
+            const Point<dim> x0 = particle.get_location();
+            const Point<dim> x =
+              rk3_position(c, x0, velocity_at(c, x0), step);
+            for (unsigned int d = 0; d < dim; ++d)
+              move =
+                std::max(move, std::abs(x[d] - x0[d]) / table.extents[c][d]);
+          }
+      return Utilities::MPI::max(move, table.communicator);
+    };
+    double moved = largest_move(dt);
+    if (!(moved > 1))
+      return dt;
+    check_not_blown_up(moved, dt);
+    // The move is not linear in the ratio (the stages move with it):
+    // shortened until it is within a cell, 4 times at most (G2P stops the
+    // run if it is not).
+    // The target stays 1e-3 below a cell: G2P's own interpolation of the
+    // velocity at the point differs from velocity_at() by round-off.
+    double taken = dt;
+    for (unsigned int i = 0; i < 4 && moved > 1; ++i)
+      {
+        const double ratio = std::min(shorten_to_cfl, 0.999) / moved;
+        scale_increment(ratio);
+        extrapolate_velocity(true); // the air's velocity from the new one
+        taken *= ratio;
+        moved = largest_move(taken);
+      }
+    if (!step_shortened)
+      ++n_shortened_steps;
+    return taken;
   }
 
   // The class is instantiated in incompressible_mpm.cc; these are its
   // members defined here.
 #define IMPM_INSTANTIATE(dim) \
   template double IncompressibleMPM<dim>::stable_time_step(const double, const double, TimeStepLimit &); \
-  template double IncompressibleMPM<dim>::shorten_step(const double);
+  template double IncompressibleMPM<dim>::shorten_step(const double); \
+  template double IncompressibleMPM<dim>::shorten_path(const double); \
+  template double IncompressibleMPM<dim>::crossing_bound() const; \
+  template void IncompressibleMPM<dim>::check_not_blown_up(const double, const double) const; \
+  template void IncompressibleMPM<dim>::scale_increment(const double);
   IMPM_INSTANTIATE(1)
   IMPM_INSTANTIATE(2)
   IMPM_INSTANTIATE(3)

@@ -147,10 +147,30 @@ namespace impm
     /// If the corrected grid velocity at the points would carry them across
     /// more than a cell in @p dt (the first step of a dam break: the corner
     /// accelerates at several g, beyond the predicted a), the step is
-    /// shortened so that they cross `shorten_to_cfl` cells and the velocity
-    /// increment scaled with it; returns the step taken.
+    /// shortened so that they cross min(`shorten_to_cfl`, 1) cells and the
+    /// velocity increment scaled with it; returns the step taken.
     double
     shorten_step(const double dt);
+    /// After the hourglass damping and the extrapolation, just before G2P:
+    /// if a point's RK3 path in the final grid velocity would cross more
+    /// than a cell in @p dt (its stages see the velocity a cell on, which
+    /// shorten_step() does not), the step and the increment are shortened
+    /// the same way and the velocity extrapolated anew; returns the step
+    /// taken.
+    double
+    shorten_path(const double dt);
+    /// A bound of the cells any point or RK3 stage moves per second in the
+    /// present grid velocity (collective).
+    double
+    crossing_bound() const;
+    /// Throws RunFailure when @p cells, the cells points would cross in
+    /// @p dt, says that the pressure has blown up.
+    void
+    check_not_blown_up(const double cells, const double dt) const;
+    /// v^{n+1} <- v^n + @p ratio (v^{n+1} - v^n) at the nodes with mass.
+    void
+    scale_increment(const double ratio);
+    bool step_shortened = false;
     /// The CFL number of the adaptive step; 0 with a fixed step (never
     /// shortened).
     double       shorten_to_cfl    = 0;
@@ -232,6 +252,14 @@ namespace impm
     /// The grid velocity at @p x, found in cell @p c or a vertex neighbour.
     Tensor<1, dim>
     velocity_at(const unsigned int c, const Point<dim> &x) const;
+    /// RK3-TVD in the frozen new grid velocity from @p x0 in cell @p c, whose
+    /// grid velocity there is @p v0 (seed 1 eq. 56-58): the point's new
+    /// position before the walls hold it.
+    Point<dim>
+    rk3_position(const unsigned int    c,
+                 const Point<dim>     &x0,
+                 const Tensor<1, dim> &v0,
+                 const double          dt) const;
     void
     update_dof_cache();
     /// The engine's internal force and viscous mass floor for the fluid's
