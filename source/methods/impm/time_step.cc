@@ -5,6 +5,7 @@
 #include <deal.II/base/timer.h>
 
 #include <impm/core/exceptions.h>
+#include <impm/methods/explicit/explicit_mpm.templates.h>
 #include <impm/methods/impm/incompressible_mpm.h>
 #include <impm/particles/particle_properties.h>
 #include <impm/core/phase_timer.h>
@@ -194,19 +195,22 @@ namespace impm
     // path crossed 1.01-1.06 cells where the point's speed stayed within
     // one (the Lobovsky dam break on 0.023 m cells; doc/
     // incompressible_mpm.md, "The time step").
+    // The first stage's velocity is G2P's own (the cell's Q1 functions or
+    // the uGIMP weights), from the engine's one grid-to-point loop.
     const auto largest_move = [&](const double step) {
       double move = 0;
-      for (const unsigned int c : mpm.occupied_cells())
-        for (const auto &particle :
-             points.handler.particles_in_cell(table.cells[c]))
-          {
-            const Point<dim> x0 = particle.get_location();
-            const Point<dim> x =
-              rk3_position(c, x0, velocity_at(c, x0), step);
-            for (unsigned int d = 0; d < dim; ++d)
-              move =
-                std::max(move, std::abs(x[d] - x0[d]) / table.extents[c][d]);
-          }
+      mpm.template for_each_point<ExplicitMPM<dim>::GridValues::value>(
+        mpm.velocity_new,
+        nullptr,
+        [&](const unsigned int                                   c,
+            typename ExplicitMPM<dim>::particle_iterator        &it,
+            const PointGridValues<dim>                          &values) {
+          const Point<dim> x0 = it->get_location();
+          const Point<dim> x  = rk3_position(c, x0, values.velocity, step);
+          for (unsigned int d = 0; d < dim; ++d)
+            move =
+              std::max(move, std::abs(x[d] - x0[d]) / table.extents[c][d]);
+        });
       return Utilities::MPI::max(move, table.communicator);
     };
     double moved = largest_move(dt);
