@@ -219,9 +219,8 @@ namespace impm
     check_not_blown_up(moved, dt);
     // The move is not linear in the ratio (the stages move with it):
     // shortened until it is within a cell, 4 times at most (G2P stops the
-    // run if it is not).
-    // The target stays 1e-3 below a cell: G2P's own interpolation of the
-    // velocity at the point differs from velocity_at() by round-off.
+    // run if it is not), to 1e-3 below a cell, so that one shortening
+    // mostly lands within it.
     double taken = dt;
     for (unsigned int i = 0; i < 4 && moved > 1; ++i)
       {
