@@ -202,19 +202,22 @@ namespace impm
       // frame's cost, doc/output.md).
       std::vector<std::string> names = point_scalar_names<dim>();
       names.pop_back(); // the id: an integer array
-      std::vector<Field> fields = {
-        {"velocity", width, std::vector<float>(width * n)}};
-      for (const std::string &name : names)
-        fields.push_back({name, 1, std::vector<float>(n)});
-      // F and J only when chosen: the points carry F only with a
-      // finite-strain body (the Simulator checks the choice).
+      // F and J only when chosen (not even allocated otherwise): the points
+      // carry F only with a finite-strain body (the Simulator checks the
+      // choice).
       constexpr unsigned int nF = dim * dim;
       const bool with_F         = is_selected(selected, "deformation_gradient");
       AssertThrow(!with_F ||
                     points.n_properties_per_point() == Props::max_n_properties,
                   ExcInternalError());
-      for (unsigned int c = 0; c <= nF && !with_F; ++c)
-        fields[2 + nt + c].values.clear();
+      std::vector<Field> fields = {
+        {"velocity", width, std::vector<float>(width * n)}};
+      for (const std::string &name : names)
+        fields.push_back(
+          {name,
+           1,
+           std::vector<float>(
+             with_F || !is_selected({"deformation_gradient"}, name) ? n : 0)});
       // The id is written as an integer: a Float32 holds integers exactly
       // only to 2^24 = 16.7 million.
       arrays.with_ids = is_selected(selected, "id");
@@ -415,14 +418,11 @@ namespace impm
       out << "  </PUnstructuredGrid>\n</VTKFile>\n";
     }
 
-#define IMPM_INSTANTIATE(dim)                                              \
-  template std::vector<std::string> point_scalar_names<dim>();             \
-  template std::vector<Declaration> point_declarations<dim>(               \
-    const PointFieldSelection &);                                          \
-  template PointArrays point_arrays<dim>(const MaterialPoints<dim> &,      \
-                                         const unsigned int,               \
-                                         const PointFieldSelection &);     \
-  template void        write_points<dim>(std::ostream &,                   \
+#define IMPM_INSTANTIATE(dim)                                                           \
+  template std::vector<std::string> point_scalar_names<dim>();                          \
+  template std::vector<Declaration> point_declarations<dim>(const PointFieldSelection &); \
+  template PointArrays point_arrays<dim>(const MaterialPoints<dim> &, const unsigned int, const PointFieldSelection &); \
+  template void                     write_points<dim>(std::ostream &,                   \
                                   const MaterialPoints<dim> &,      \
                                   const unsigned int,               \
                                   const PointFieldSelection &);     \

@@ -485,6 +485,9 @@ namespace impm
       PhaseTimer phase(mpm.timer, "G2P");
       extrapolate_velocity(true); // applies the velocity conditions
       dt_taken = shorten_path(dt_taken);
+      // Each shortening returns a step below the one it was given.
+      if (dt_taken != dt)
+        ++n_shortened_steps;
       grid_to_particles(dt_taken);
     }
     {

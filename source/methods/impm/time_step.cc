@@ -155,7 +155,6 @@ namespace impm
   double
   IncompressibleMPM<dim>::shorten_step(const double dt)
   {
-    step_shortened = false;
     if (!(shorten_to_cfl > 0) || !(crossing_bound() * dt > 1))
       return dt;
     // The largest |v_d^{n+1}(x_p)| / h_d of the grid velocity at the
@@ -178,8 +177,6 @@ namespace impm
     // A point crosses at most one cell, whatever the CFL number.
     const double ratio = std::min(shorten_to_cfl, 1.) / (speed * dt);
     scale_increment(ratio);
-    step_shortened = true;
-    ++n_shortened_steps;
     return ratio * dt;
   }
 
@@ -230,8 +227,6 @@ namespace impm
         taken *= ratio;
         moved = largest_move(taken);
       }
-    if (!step_shortened)
-      ++n_shortened_steps;
     return taken;
   }
 

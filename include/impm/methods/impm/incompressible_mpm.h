@@ -170,7 +170,6 @@ namespace impm
     /// v^{n+1} <- v^n + @p ratio (v^{n+1} - v^n) at the nodes with mass.
     void
     scale_increment(const double ratio);
-    bool step_shortened = false;
     /// The CFL number of the adaptive step; 0 with a fixed step (never
     /// shortened).
     double       shorten_to_cfl    = 0;
