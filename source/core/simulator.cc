@@ -318,27 +318,27 @@ namespace impm
         "false, or Scheme = USL, USF or MUSL.");
     if (points.gimp)
       {
-        if (!parameters.fluid())
-          throw InputError("Material points/Interpolation = GIMP needs "
-                           "Method = iMPM or WCMPM (iGIMP, WCGIMP), not " +
-                           name + ".");
+        // Seed 2's eigenvalue problem and the moving mesh are built on the
+        // cell's Q1 functions.
+        if (stability || moving_mesh)
+          throw InputError(
+            "Material points/Interpolation = GIMP needs Mode = simulation "
+            "and Time stepping/Scheme = USL, USF or MUSL, not " +
+            std::string(stability ? "Mode = stability analysis" :
+                                    "Scheme = moving mesh") +
+            " (both are built on the cell's Q1 functions).");
         if (grid.static_refinement_levels > 0)
           throw InputError("Material points/Interpolation = GIMP needs a "
                            "grid without hanging nodes: Grid/Static "
                            "refinement/Levels must be 0, not " +
                            std::to_string(grid.static_refinement_levels) + ".");
-        // GIMP's weights reach the nodes inside the obstacle beyond its
-        // wall nodes, where no velocity condition holds them.
-        if (grid.obstacle.exists())
-          throw InputError(
-            "Material points/Interpolation = GIMP needs a box without an "
-            "obstacle: Grid/Obstacle/Function expression must be 0 "
-            "(doc/geometry.md).");
-        if (parameters.method == Method::WCMPM &&
+        if (parameters.method != Method::iMPM &&
             time_stepping.fixed_time_step == 0 &&
             time_stepping.formula != CriticalTimeStepFormula::original)
           throw InputError("Material points/Interpolation = GIMP with Method "
-                           "= WCMPM takes Time stepping/Critical time step "
+                           "= " +
+                           name +
+                           " takes Time stepping/Critical time step "
                            "formula = original (the one- and two-cell "
                            "formulas are for the standard MPM functions).");
       }

@@ -27,7 +27,10 @@ namespace impm
    * is taken from the cell and its vertex neighbours; GIMP needs a grid
    * without hanging nodes (no Static refinement). Where a point's box
    * reaches beyond a wall the missing nodes are dropped and the weights
-   * renormalized, which keeps the partition of unity (and the mass).
+   * renormalized, which keeps the partition of unity (and the mass). The
+   * solid cells (an obstacle, the forest's padding) are not vertex
+   * neighbours of the box cells, so a node inside an obstacle is missing in
+   * the same way, and its wall nodes carry the wall's condition.
    */
   template <int dim>
   class GIMPInterpolation

@@ -23,6 +23,14 @@ namespace impm
     }
 
     template <int dim>
+    void
+    Explicit<dim>::update_cell_fields()
+    {
+      if (this->scene.points.gimp)
+        this->scene.update_cell_table();
+    }
+
+    template <int dim>
     double
     Explicit<dim>::stable_time_step()
     {
@@ -41,6 +49,8 @@ namespace impm
     Explicit<dim>::step(const std::function<double()> &choose_time_step,
                         const double                   time)
     {
+      if (this->scene.points.gimp) // the node lattice, if the grid changed
+        this->scene.update_cell_table();
       return this->mpm.step(this->scene.time_stepping.scheme,
                             choose_time_step,
                             time);

@@ -68,17 +68,6 @@ namespace impm
     }
 
     template <int dim>
-    double
-    WeaklyCompressible<dim>::step(
-      const std::function<double()> &choose_time_step,
-      const double                   time)
-    {
-      if (this->scene.points.gimp) // the node lattice, if the grid changed
-        this->scene.update_cell_table();
-      return Explicit<dim>::step(choose_time_step, time);
-    }
-
-    template <int dim>
     void
     WeaklyCompressible<dim>::fill_state(SimulationState<dim> &state) const
     {

@@ -22,6 +22,10 @@ namespace impm
       std::string
       description() const override;
 
+      /// With uGIMP, the node lattice of the cell table.
+      void
+      update_cell_fields() override;
+
       double
       stable_time_step() override;
 

@@ -38,10 +38,6 @@ namespace impm
       double
       stable_time_step() override;
 
-      double
-      step(const std::function<double()> &choose_time_step,
-           const double                   time) override;
-
       void
       fill_state(SimulationState<dim> &state) const override;
 
