@@ -60,8 +60,10 @@ namespace impm
       "Particle-grid interpolation: MPM = the standard point "
       "(Dirac) characteristic function with Q1 shape functions; GIMP = "
       "uGIMP (seed 1 eq. 8, 10), each point a box of half the initial "
-      "point spacing (Method = iMPM or WCMPM on a grid without Static "
-      "refinement: iGIMP and WCGIMP).");
+      "point spacing, on a grid without Static or Adaptive refinement: "
+      "iGIMP and WCGIMP for the fluid methods, and for Method = explicit "
+      "with the original critical time step formula (doc/"
+      "solids_and_fsi.md).");
     declare_body_parameters(prm);
     prm.leave_subsection();
     prm.enter_subsection("Bodies");
