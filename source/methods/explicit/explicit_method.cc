@@ -26,6 +26,8 @@ namespace impm
     void
     Explicit<dim>::update_cell_fields()
     {
+      // Called after the set-up and every change of the grid (and before
+      // each output), so the lattice is never older than the grid.
       if (this->scene.points.gimp)
         this->scene.update_cell_table();
     }
@@ -49,8 +51,6 @@ namespace impm
     Explicit<dim>::step(const std::function<double()> &choose_time_step,
                         const double                   time)
     {
-      if (this->scene.points.gimp) // the node lattice, if the grid changed
-        this->scene.update_cell_table();
       return this->mpm.step(this->scene.time_stepping.scheme,
                             choose_time_step,
                             time);
