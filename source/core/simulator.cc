@@ -8,6 +8,7 @@
 #include <impm/core/stop_signal.h>
 #include <impm/materials/linear_elastic.h>
 #include <impm/materials/newtonian_fluid.h>
+#include <impm/methods/explicit/multi_velocity_contact.h>
 
 #include <unistd.h>
 
@@ -342,6 +343,34 @@ namespace impm
                            "formula = original (the one- and two-cell "
                            "formulas are for the standard MPM functions).");
       }
+    {
+      // Bodies/Contact: what the multi-velocity contact needs, and its
+      // friction unused without it.
+      prm.enter_subsection("Bodies");
+      const std::string friction = prm.get("Friction coefficient");
+      prm.leave_subsection();
+      const unsigned int n_set = Bodies<dim>::n_bodies_set(prm);
+      std::string        why;
+      if (!MultiVelocityContact<dim>::is_enabled(prm))
+        {
+          if (prm.get_double(std::vector<std::string>{"Bodies"},
+                             "Friction coefficient") != 0)
+            throw InputError("Bodies/Friction coefficient = " + friction +
+                             " needs Bodies/Contact = multi-velocity (the "
+                             "single velocity field has no friction law); "
+                             "set Contact = multi-velocity or the "
+                             "coefficient to 0.");
+        }
+      else if (n_set < 2)
+        why = "Bodies/Number of bodies >= 2, not " + std::to_string(n_set);
+      else if (parameters.method == Method::iMPM)
+        why = "Method = explicit or WCMPM, not iMPM (its projection is on "
+              "the one velocity field)";
+      else if (moving_mesh)
+        why = "Time stepping/Scheme = USL, USF or MUSL, not moving mesh";
+      if (!why.empty())
+        throw InputError("Bodies/Contact = multi-velocity needs " + why + ".");
+    }
     if (parameters.method == Method::WCMPM)
       {
         prm.enter_subsection("Material");

@@ -1,4 +1,5 @@
 #include <impm/methods/explicit/explicit_method.h>
+#include <impm/methods/explicit/multi_velocity_contact.h>
 #include <impm/methods/impm/incompressible.h>
 #include <impm/methods/interface.h>
 #include <impm/methods/wcmpm/weakly_compressible.h>
@@ -12,6 +13,7 @@ namespace impm
     declare_parameters(ParameterHandler &prm)
     {
       IncompressibleMPM<dim>::declare_parameters(prm);
+      MultiVelocityContact<dim>::declare_parameters(prm);
     }
 
     template <int dim>
@@ -21,9 +23,9 @@ namespace impm
       switch (method)
         {
           case Method::explicit_mpm:
-            return std::make_unique<Explicit<dim>>(scene);
+            return std::make_unique<Explicit<dim>>(scene, prm);
           case Method::WCMPM:
-            return std::make_unique<WeaklyCompressible<dim>>(scene);
+            return std::make_unique<WeaklyCompressible<dim>>(scene, prm);
           case Method::iMPM:
             return std::make_unique<Incompressible<dim>>(scene, prm);
         }

@@ -5,9 +5,15 @@ namespace impm
   namespace Methods
   {
     template <int dim>
-    Explicit<dim>::Explicit(const Scene<dim> &scene)
+    Explicit<dim>::Explicit(const Scene<dim> &scene, ParameterHandler &prm)
         : Interface<dim>(scene)
     {
+      if (MultiVelocityContact<dim>::is_enabled(prm))
+        {
+          contact = std::make_unique<MultiVelocityContact<dim>>();
+          contact->parse_parameters(prm);
+          this->mpm.contact = contact.get();
+        }
       // The formula's per-cell sums come with the step's first P2G.
       if (scene.time_stepping.fixed_time_step == 0)
         this->mpm.time_step_sums = &scene.time_stepping;

@@ -36,9 +36,13 @@ namespace impm
       forces && internal_force == InternalForce::deviatoric && viscosity > 0;
     // Zero outside the region already; a ghost entry may hold an owner's
     // value (update_ghost_values), which compress would add again.
-    for (Vector *field : {&mass, &momentum, &force, &viscous_diagonal})
+    const bool normals = contact != nullptr;
+    const bool filtered = body_filter != numbers::invalid_unsigned_int;
+    for (Vector *field :
+         {&mass, &momentum, &force, &viscous_diagonal, &mass_gradient})
       {
-        if (field == &viscous_diagonal && !viscous_floor)
+        if ((field == &viscous_diagonal && !viscous_floor) ||
+            (field == &mass_gradient && !normals))
           continue;
         for (const unsigned int i : active)
           field->local_element(i) = 0;
@@ -48,7 +52,7 @@ namespace impm
 
     std::vector<types::global_dof_index> dof_indices(n_dofs);
     dealii::Vector<double> local_mass(n_dofs), local_momentum(n_dofs),
-      local_force(n_dofs), local_diagonal(n_dofs);
+      local_force(n_dofs), local_diagonal(n_dofs), local_gradient(n_dofs);
     Q1Shape<dim> shape;
 
     for (const unsigned int c : occupied)
@@ -61,10 +65,12 @@ namespace impm
           u_cell = cell_values(displacement, ld);
 
         std::array<double, n_vertices>                  m{}, c_visc{};
-        std::array<std::array<double, n_vertices>, dim> p{}, f{};
+        std::array<std::array<double, n_vertices>, dim> p{}, f{}, g{};
         for (const auto &particle : points.handler.particles_in_cell(cell))
           {
             const double    *props     = particle.get_properties().data();
+            if (filtered && Bodies<dim>::body_of(props) != body_filter)
+              continue; // another body's pass (each_body)
             const Point<dim> reference = particle.get_reference_location();
             shape.evaluate(reference, inverse_h);
             if (moving_mesh_started)
@@ -98,6 +104,8 @@ namespace impm
                       const double mN = m_p * gimp_weights.value[k];
                       mass(i) += mN;
                       momentum(i) += mN * props[Props::velocity + a];
+                      if (normals)
+                        mass_gradient(i) += m_p * gimp_weights.gradient[k][a];
                       if (!forces)
                         continue;
                       double div = 0;
@@ -125,6 +133,10 @@ namespace impm
             for (unsigned int a = 0; a < dim; ++a)
               for (unsigned int v = 0; v < n_vertices; ++v)
                 p[a][v] += mN[v] * props[Props::velocity + a];
+            if (normals)
+              for (unsigned int a = 0; a < dim; ++a)
+                for (unsigned int v = 0; v < n_vertices; ++v)
+                  g[a][v] += m_p * shape.gradient[a][v];
             if (forces) // eq. 8 and eq. 7: m N g - V sigma grad N
               for (unsigned int a = 0; a < dim; ++a)
                 {
@@ -161,6 +173,8 @@ namespace impm
                   force.local_element(i) += f[a][v];
                   if (viscous_floor)
                     viscous_diagonal.local_element(i) += c_visc[v];
+                  if (normals)
+                    mass_gradient.local_element(i) += g[a][v];
                 }
             continue;
           }
@@ -173,6 +187,7 @@ namespace impm
               local_momentum[i]    = p[a][v];
               local_force[i]       = f[a][v];
               local_diagonal[i]    = c_visc[v];
+              local_gradient[i]    = g[a][v];
             }
         grid.dof_cell(cells.cells[c])->get_dof_indices(dof_indices);
         grid.hanging_node_constraints.distribute_local_to_global(local_mass,
@@ -190,12 +205,17 @@ namespace impm
             local_diagonal,
             dof_indices,
             viscous_diagonal);
+        if (normals)
+          grid.hanging_node_constraints.distribute_local_to_global(
+            local_gradient, dof_indices, mass_gradient);
       }
     mass.compress(VectorOperation::add);
     momentum.compress(VectorOperation::add);
     force.compress(VectorOperation::add);
     if (viscous_floor)
       viscous_diagonal.compress(VectorOperation::add);
+    if (normals)
+      mass_gradient.compress(VectorOperation::add);
   }
 
   template <int dim>
@@ -290,8 +310,6 @@ namespace impm
     PhaseTimer phase(timer, "G2P");
     using Props = ParticleProperties<dim>;
     InvertedVolumes inverted;
-    if (locate)
-      leaving.clear();
     std::array<bool, 2 * dim> wall;
     for (unsigned int f = 0; f < 2 * dim; ++f)
       wall[f] = grid.boundary_types[f] != BoundaryType::free &&
@@ -470,8 +488,6 @@ namespace impm
   {
     PhaseTimer      phase(timer, "stress update");
     InvertedVolumes inverted;
-    if (locate)
-      leaving.clear();
     const auto update = [&](const unsigned int          c,
                             particle_iterator          &it,
                             const PointGridValues<dim> &values) {
@@ -508,6 +524,84 @@ namespace impm
   }
 
   template <int dim>
+  template <typename Pass>
+  void
+  ExplicitMPM<dim>::each_body(Pass &&pass)
+  {
+    if (contact == nullptr)
+      {
+        pass();
+        return;
+      }
+    const auto swap = [this](BodyFields &body) {
+      mass.swap(body.mass);
+      momentum.swap(body.momentum);
+      force.swap(body.force);
+      velocity_old.swap(body.velocity_old);
+      velocity_new.swap(body.velocity_new);
+      velocity_stress.swap(body.velocity_stress);
+      mass_gradient.swap(body.mass_gradient);
+    };
+    for (unsigned int b = 0; b < body_fields.size(); ++b)
+      {
+        swap(body_fields[b]);
+        body_filter = b;
+        pass();
+        body_filter = numbers::invalid_unsigned_int;
+        swap(body_fields[b]);
+      }
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::correct_contact(Vector BodyFields::*velocity)
+  {
+    if (contact == nullptr)
+      return;
+    PhaseTimer phase(timer, "contact");
+    std::vector<typename MultiVelocityContact<dim>::BodyNodes> nodes;
+    for (unsigned int b = 0; b < body_fields.size(); ++b)
+      nodes.push_back({body_models[b].reference_density,
+                       &body_fields[b].mass,
+                       &body_fields[b].mass_gradient,
+                       &(body_fields[b].*velocity)});
+    contact->correct(nodes, active.data(), n_active_owned, node_volume);
+    // The velocity conditions hold after the correction too.
+    for (BodyFields &body : body_fields)
+      {
+        Vector &v = body.*velocity;
+        v.zero_out_ghost_values();
+        grid.local_velocity_constraints.distribute(v);
+        v.update_ghost_values();
+      }
+  }
+
+  template <int dim>
+  void
+  ExplicitMPM<dim>::sum_body_fields()
+  {
+    if (contact == nullptr)
+      return;
+    PhaseTimer phase(timer, "contact");
+    mass.zero_out_ghost_values();
+    velocity_new.zero_out_ghost_values();
+    for (unsigned int a = 0; a < n_active_owned; ++a)
+      {
+        const unsigned int k = active[a];
+        double             m = 0, p = 0;
+        for (const BodyFields &body : body_fields)
+          {
+            m += body.mass.local_element(k);
+            p += body.mass.local_element(k) * body.velocity_new.local_element(k);
+          }
+        mass.local_element(k)         = m;
+        velocity_new.local_element(k) = m > 0 ? p / m : 0.;
+      }
+    grid.local_velocity_constraints.distribute(velocity_new);
+    velocity_new.update_ghost_values();
+  }
+
+  template <int dim>
   double
   ExplicitMPM<dim>::step(const StressUpdateScheme       scheme,
                          const std::function<double()> &choose_time_step,
@@ -521,6 +615,7 @@ namespace impm
     // of eq. 10 for the velocities, and Delta t^{n-1/2} for USF's stress,
     // which takes the particles from t^{n-1} to t^n.
     update_active_region();
+    leaving.clear();
     double     dt = 0, dt_velocity = 0, dt_previous = 0;
     const auto choose = [&]() {
       dt          = choose_time_step();
@@ -533,33 +628,49 @@ namespace impm
           step_moving_mesh(choose, dt, dt_velocity, time);
           previous_dt = dt;
           return dt; // the points keep their cells: no sort
+        // With contact each pass runs once per body (each_body), and the
+        // bodies' grid velocities are corrected where they meet before a
+        // pass reads them.
         case StressUpdateScheme::USF:
-          particle_to_grid(/*forces=*/false, /*collect=*/true);
+          each_body([&] { particle_to_grid(/*forces=*/false, /*collect=*/true); });
           choose();
-          grid_velocity_from_momentum();
-          update_stress(velocity_stress, dt_previous);
-          particle_to_grid(/*forces=*/true);
-          update_grid(dt_velocity, time);
-          grid_to_particles(dt, /*with_stress=*/false, /*locate=*/true);
+          each_body([&] { grid_velocity_from_momentum(); });
+          correct_contact(&BodyFields::velocity_stress);
+          each_body([&] { update_stress(velocity_stress, dt_previous); });
+          each_body([&] { particle_to_grid(/*forces=*/true); });
+          each_body([&] { update_grid(dt_velocity, time); });
+          correct_contact(&BodyFields::velocity_new);
+          each_body([&] {
+            grid_to_particles(dt, /*with_stress=*/false, /*locate=*/true);
+          });
           break;
         case StressUpdateScheme::USL:
-          particle_to_grid(/*forces=*/true, /*collect=*/true);
+          each_body([&] { particle_to_grid(/*forces=*/true, /*collect=*/true); });
           choose();
-          update_grid(dt_velocity, time);
+          each_body([&] { update_grid(dt_velocity, time); });
+          correct_contact(&BodyFields::velocity_new);
           // G2P and the stress from the new grid velocity in one pass.
-          grid_to_particles(dt, /*with_stress=*/true, /*locate=*/true);
+          each_body([&] {
+            grid_to_particles(dt, /*with_stress=*/true, /*locate=*/true);
+          });
           break;
         case StressUpdateScheme::MUSL:
-          particle_to_grid(/*forces=*/true, /*collect=*/true);
+          each_body([&] { particle_to_grid(/*forces=*/true, /*collect=*/true); });
           choose();
-          update_grid(dt_velocity, time);
-          grid_to_particles(dt);
+          each_body([&] { update_grid(dt_velocity, time); });
+          correct_contact(&BodyFields::velocity_new);
+          each_body([&] { grid_to_particles(dt); });
           // Remap the updated particle momentum with the same N^n (eq. 48).
-          particle_to_grid(/*forces=*/false);
-          grid_velocity_from_momentum();
-          update_stress(velocity_stress, dt, /*locate=*/true);
+          each_body([&] {
+            particle_to_grid(/*forces=*/false);
+            grid_velocity_from_momentum();
+          });
+          correct_contact(&BodyFields::velocity_stress);
+          each_body(
+            [&] { update_stress(velocity_stress, dt, /*locate=*/true); });
           break;
       }
+    sum_body_fields();
     previous_dt = dt;
     // The last pass located the points that stayed in their cells.
     PhaseTimer phase(timer, "sort");

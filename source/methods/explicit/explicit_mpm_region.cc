@@ -50,6 +50,7 @@ namespace impm
     velocity_old.reinit(mass);
     velocity_new.reinit(mass);
     velocity_stress.reinit(mass);
+    mass_gradient.reinit(mass);
     displacement.reinit(mass);
     moving_mesh_started = false;
 
@@ -80,6 +81,23 @@ namespace impm
                 cell_constrained[j] = 1;
             }
       }
+    if (contact != nullptr)
+      {
+        // int N_I over a Cartesian cell: its volume / 2^dim at each vertex.
+        node_volume.reinit(mass);
+        dealii::Vector<double> local(n_dofs);
+        for (const unsigned int j : cells.owned_cells)
+          {
+            double volume = 1;
+            for (unsigned int d = 0; d < dim; ++d)
+              volume *= cells.extents[j][d];
+            local = volume / n_vertices;
+            grid.dof_cell(cells.cells[j])->get_dof_indices(dof_indices);
+            grid.hanging_node_constraints.distribute_local_to_global(
+              local, dof_indices, node_volume);
+          }
+        node_volume.compress(VectorOperation::add);
+      }
     // The vectors are zero everywhere: no region yet.
     nodal_fields = {&mass,
                     &momentum,
@@ -87,7 +105,22 @@ namespace impm
                     &viscous_diagonal,
                     &velocity_old,
                     &velocity_new,
-                    &velocity_stress};
+                    &velocity_stress,
+                    &mass_gradient};
+    // Sized once: nodal_fields keeps their addresses.
+    body_fields.resize(contact != nullptr ? bodies.size() : 0);
+    for (BodyFields &body : body_fields)
+      for (Vector *field : {&body.mass,
+                            &body.momentum,
+                            &body.force,
+                            &body.velocity_old,
+                            &body.velocity_new,
+                            &body.velocity_stress,
+                            &body.mass_gradient})
+        {
+          field->reinit(mass);
+          nodal_fields.push_back(field);
+        }
     occupied.clear();
     active.clear();
     n_active_owned = 0;

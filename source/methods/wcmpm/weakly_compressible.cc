@@ -6,8 +6,9 @@ namespace impm
   namespace Methods
   {
     template <int dim>
-    WeaklyCompressible<dim>::WeaklyCompressible(const Scene<dim> &scene)
-        : Explicit<dim>(scene)
+    WeaklyCompressible<dim>::WeaklyCompressible(const Scene<dim> &scene,
+                                                ParameterHandler &prm)
+        : Explicit<dim>(scene, prm)
         , fluid(dynamic_cast<const NewtonianFluid<dim> &>(scene.bodies[0]))
     {}
 

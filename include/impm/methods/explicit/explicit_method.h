@@ -1,6 +1,9 @@
 #pragma once
 
+#include <impm/methods/explicit/multi_velocity_contact.h>
 #include <impm/methods/interface.h>
+
+#include <memory>
 
 namespace impm
 {
@@ -17,7 +20,10 @@ namespace impm
     class Explicit : public Interface<dim>
     {
     public:
-      explicit Explicit(const Scene<dim> &scene);
+      /// With @p prm's Bodies/Contact = multi-velocity, the bodies'
+      /// contact (MultiVelocityContact; the Simulator checks the
+      /// combination).
+      Explicit(const Scene<dim> &scene, ParameterHandler &prm);
 
       std::string
       description() const override;
@@ -35,6 +41,9 @@ namespace impm
 
       bool
       uses_critical_time_step() const override;
+
+    private:
+      std::unique_ptr<MultiVelocityContact<dim>> contact;
     };
   } // namespace Methods
 } // namespace impm

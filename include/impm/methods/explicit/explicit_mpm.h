@@ -13,6 +13,7 @@
 #include <impm/materials/linear_elastic.h>
 #include <impm/particles/material_points.h>
 #include <impm/materials/newtonian_fluid.h>
+#include <impm/methods/explicit/multi_velocity_contact.h>
 
 #include <cmath>
 #include <functional>
@@ -182,7 +183,8 @@ namespace impm
                       const bool   locate      = false);
 
     /// The points that left their cells in the step's last particle pass,
-    /// which sets the reference locations of the others (the sort).
+    /// which sets the reference locations of the others (the sort); step()
+    /// empties it first.
     std::vector<particle_iterator> leaving;
 
     /// The points whose volume became non-positive or non-finite.
@@ -307,6 +309,13 @@ namespace impm
       return gimp_weights;
     }
 
+    /// Bodies/Contact = multi-velocity: when set, each body has its own
+    /// nodal fields; the step maps, updates and reads them body by body,
+    /// with the contact's correction of the velocities in between, and
+    /// leaves the sums (mass, centre-of-mass velocity) in the vectors below
+    /// for the output.
+    const MultiVelocityContact<dim> *contact = nullptr;
+
     /// Delta t^{n-1/2}: the previous step's dt (0 before the first step).
     double previous_dt = 0;
 
@@ -325,10 +334,44 @@ namespace impm
     Vector velocity_new;
     /// USF/MUSL: the grid velocity the stress is updated from.
     Vector velocity_stress;
+    /// With contact: sum_p m_p grad N_Ip (component a of the gradient in
+    /// component a's entry), the bodies' normals.
+    Vector mass_gradient;
+    /// With contact: each node's share of the grid, int N_I dx, with
+    /// hanging nodes condensed onto their masters as in P2G.
+    Vector node_volume;
 
   private:
     static constexpr unsigned int n_vertices =
       GeometryInfo<dim>::vertices_per_cell;
+
+    /// With contact: one body's nodal fields, swapped into the vectors
+    /// above while a pass works on that body's points (each_body()).
+    struct BodyFields
+    {
+      Vector mass, momentum, force, velocity_old, velocity_new,
+        velocity_stress, mass_gradient;
+    };
+    std::vector<BodyFields> body_fields;
+    /// The body whose points the particle passes visit (each_body());
+    /// all bodies' when invalid.
+    unsigned int body_filter = numbers::invalid_unsigned_int;
+
+    /// @p pass once, or with contact once per body on that body's points
+    /// and nodal fields.
+    template <typename Pass>
+    void
+    each_body(Pass &&pass);
+
+    /// With contact: the contact correction of each body's
+    /// @p velocity, with the velocity conditions applied again after it.
+    void
+    correct_contact(Vector BodyFields::*velocity);
+
+    /// With contact: the bodies' sums in the vectors above (mass, and the
+    /// centre-of-mass velocities), what the output shows.
+    void
+    sum_body_fields();
 
     /// Strain, stress and volume of one point from the velocity gradient.
     void

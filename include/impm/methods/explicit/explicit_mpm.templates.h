@@ -24,7 +24,9 @@ namespace impm
     constexpr bool mapped = what & GridValues::moved_cell;
     // A loop invariant as a local: the point update writes through
     // pointers the compiler cannot tell from the members.
-    const bool use_gimp = gimp != nullptr;
+    const bool         use_gimp = gimp != nullptr;
+    const unsigned int only     = body_filter; // each_body()
+    const bool         filtered = only != numbers::invalid_unsigned_int;
     Assert(mapped == moving_mesh_started, ExcInternalError());
     Q1Shape<dim> shape;
     for (const unsigned int c : occupied)
@@ -47,6 +49,9 @@ namespace impm
         const auto range = points.handler.particles_in_cell(cells.cells[c]);
         for (auto it = range.begin(); it != range.end(); ++it)
           {
+            if (filtered &&
+                Bodies<dim>::body_of(it->get_properties().data()) != only)
+              continue;
             // Three objects, not one struct of 15 doubles, whose zeroing
             // compiled to a `rep stos` in the profile; the G2P pass was
             // not measured faster for it (the moved_cell flag was what

@@ -22,7 +22,7 @@ namespace impm
     class WeaklyCompressible : public Explicit<dim>
     {
     public:
-      explicit WeaklyCompressible(const Scene<dim> &scene);
+      WeaklyCompressible(const Scene<dim> &scene, ParameterHandler &prm);
 
       std::string
       description() const override;
