@@ -27,6 +27,20 @@ namespace impm
   ExplicitMPM<dim>::particle_to_grid(const bool forces,
                                      const bool collect_time_step_sums)
   {
+    // The contact's work in an instance of its own: the loop without it
+    // stays as fast as before it.
+    if (contact == nullptr)
+      particle_to_grid_of<false>(forces, collect_time_step_sums);
+    else
+      particle_to_grid_of<true>(forces, collect_time_step_sums);
+  }
+
+  template <int dim>
+  template <bool with_contact>
+  void
+  ExplicitMPM<dim>::particle_to_grid_of(const bool forces,
+                                        const bool collect_time_step_sums)
+  {
     PhaseTimer phase(timer, "P2G");
     const bool collect = collect_time_step_sums && time_step_sums != nullptr;
     using Props        = ParticleProperties<dim>;
@@ -36,8 +50,9 @@ namespace impm
       forces && internal_force == InternalForce::deviatoric && viscosity > 0;
     // Zero outside the region already; a ghost entry may hold an owner's
     // value (update_ghost_values), which compress would add again.
-    const bool normals = contact != nullptr;
-    const bool filtered = body_filter != numbers::invalid_unsigned_int;
+    constexpr bool normals = with_contact;
+    const bool     filtered =
+      with_contact && body_filter != numbers::invalid_unsigned_int;
     for (Vector *field :
          {&mass, &momentum, &force, &viscous_diagonal, &mass_gradient})
       {
@@ -187,7 +202,8 @@ namespace impm
               local_momentum[i]    = p[a][v];
               local_force[i]       = f[a][v];
               local_diagonal[i]    = c_visc[v];
-              local_gradient[i]    = g[a][v];
+              if (normals)
+                local_gradient[i] = g[a][v];
             }
         grid.dof_cell(cells.cells[c])->get_dof_indices(dof_indices);
         grid.hanging_node_constraints.distribute_local_to_global(local_mass,
@@ -525,7 +541,7 @@ namespace impm
 
   template <int dim>
   template <typename Pass>
-  void
+  inline void
   ExplicitMPM<dim>::each_body(Pass &&pass)
   {
     if (contact == nullptr)

@@ -357,10 +357,26 @@ namespace impm
     /// all bodies' when invalid.
     unsigned int body_filter = numbers::invalid_unsigned_int;
 
-    /// @p pass once, or with contact once per body on that body's points
-    /// and nodal fields.
-    template <typename Pass>
+    /// for_each_point() on all points, or with @p one_body on those of
+    /// body_filter's body.
+    template <unsigned int what, bool one_body, typename PointUpdate>
     void
+    for_each_point_of(const Vector &velocity,
+                      const Vector *previous_velocity,
+                      PointUpdate  &update) const;
+
+    /// particle_to_grid(), with @p with_contact also the mass gradient and,
+    /// in a pass of each_body(), on body_filter's points only.
+    template <bool with_contact>
+    void
+    particle_to_grid_of(const bool forces, const bool collect_time_step_sums);
+
+    /// @p pass once, or with contact once per body on that body's points
+    /// and nodal fields. Always inlined, so that the passes in step() keep
+    /// their constant arguments (the compiler's clones of the transfers,
+    /// explicit_mpm.cc).
+    template <typename Pass>
+    [[gnu::always_inline]] inline void
     each_body(Pass &&pass);
 
     /// With contact: the contact correction of each body's

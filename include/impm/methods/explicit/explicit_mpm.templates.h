@@ -17,6 +17,22 @@ namespace impm
                                    const Vector *previous_velocity,
                                    PointUpdate &&update) const
   {
+    // A pass of each_body() skips the other bodies' points; the loop without
+    // that test is an instance of its own (measured: G2P 8 % slower with
+    // the test in the one loop).
+    if (body_filter == numbers::invalid_unsigned_int)
+      for_each_point_of<what, false>(velocity, previous_velocity, update);
+    else
+      for_each_point_of<what, true>(velocity, previous_velocity, update);
+  }
+
+  template <int dim>
+  template <unsigned int what, bool one_body, typename PointUpdate>
+  void
+  ExplicitMPM<dim>::for_each_point_of(const Vector &velocity,
+                                      const Vector *previous_velocity,
+                                      PointUpdate  &update) const
+  {
     constexpr bool with_increment = what & GridValues::increment;
     constexpr bool with_gradient  = what & GridValues::gradient;
     Assert(!with_increment || previous_velocity != nullptr,
@@ -26,7 +42,6 @@ namespace impm
     // pointers the compiler cannot tell from the members.
     const bool         use_gimp = gimp != nullptr;
     const unsigned int only     = body_filter; // each_body()
-    const bool         filtered = only != numbers::invalid_unsigned_int;
     Assert(mapped == moving_mesh_started, ExcInternalError());
     Q1Shape<dim> shape;
     for (const unsigned int c : occupied)
@@ -49,7 +64,7 @@ namespace impm
         const auto range = points.handler.particles_in_cell(cells.cells[c]);
         for (auto it = range.begin(); it != range.end(); ++it)
           {
-            if (filtered &&
+            if (one_body &&
                 Bodies<dim>::body_of(it->get_properties().data()) != only)
               continue;
             // Three objects, not one struct of 15 doubles, whose zeroing
