@@ -50,7 +50,10 @@ namespace impm
     velocity_old.reinit(mass);
     velocity_new.reinit(mass);
     velocity_stress.reinit(mass);
-    mass_gradient.reinit(mass);
+    if (contact != nullptr)
+      mass_gradient.reinit(mass);
+    else
+      mass_gradient.reinit(0);
     displacement.reinit(mass);
     moving_mesh_started = false;
 
@@ -105,8 +108,9 @@ namespace impm
                     &viscous_diagonal,
                     &velocity_old,
                     &velocity_new,
-                    &velocity_stress,
-                    &mass_gradient};
+                    &velocity_stress};
+    if (contact != nullptr)
+      nodal_fields.push_back(&mass_gradient);
     // Sized once: nodal_fields keeps their addresses.
     body_fields.resize(contact != nullptr ? bodies.size() : 0);
     for (BodyFields &body : body_fields)

@@ -335,7 +335,7 @@ namespace impm
     /// USF/MUSL: the grid velocity the stress is updated from.
     Vector velocity_stress;
     /// With contact: sum_p m_p grad N_Ip (component a of the gradient in
-    /// component a's entry), the bodies' normals.
+    /// component a's entry), the bodies' normals; empty without.
     Vector mass_gradient;
     /// With contact: each node's share of the grid, int N_I dx, with
     /// hanging nodes condensed onto their masters as in P2G.

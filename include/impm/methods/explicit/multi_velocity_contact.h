@@ -41,10 +41,10 @@ namespace impm
    * Bodies touch at a node only when their volumes there, sum_b m_b / rho_b,
    * fill its share of the grid, int N_I: two bodies whose surfaces meet
    * along a node fill half of it each. Bodies a cell apart share nodes but
-   * not a surface, and a
-   * correction there stops them a gap apart, at a node where each has
-   * little mass; that made the bodies gain energy at every impact
-   * (doc/solids_and_fsi.md, measured: 21 % in a 1D collision of two bars).
+   * not a surface, and a correction there stops them a gap apart, at a
+   * node where each has little mass; that made the bodies gain energy at
+   * every impact (doc/solids_and_fsi.md, measured: 21 % in a 1D collision
+   * of two bars).
    */
   template <int dim>
   class MultiVelocityContact
