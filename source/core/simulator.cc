@@ -347,14 +347,14 @@ namespace impm
       // Bodies/Contact: what the multi-velocity contact needs, and its
       // friction unused without it.
       prm.enter_subsection("Bodies");
-      const std::string friction = prm.get("Friction coefficient");
+      const std::string friction     = prm.get("Friction coefficient");
+      const bool        has_friction = prm.get_double("Friction coefficient") != 0;
       prm.leave_subsection();
       const unsigned int n_set = Bodies<dim>::n_bodies_set(prm);
       std::string        why;
       if (!MultiVelocityContact<dim>::is_enabled(prm))
         {
-          if (prm.get_double(std::vector<std::string>{"Bodies"},
-                             "Friction coefficient") != 0)
+          if (has_friction)
             throw InputError("Bodies/Friction coefficient = " + friction +
                              " needs Bodies/Contact = multi-velocity (the "
                              "single velocity field has no friction law); "

@@ -50,10 +50,6 @@ namespace impm
     velocity_old.reinit(mass);
     velocity_new.reinit(mass);
     velocity_stress.reinit(mass);
-    if (contact != nullptr)
-      mass_gradient.reinit(mass);
-    else
-      mass_gradient.reinit(0);
     displacement.reinit(mass);
     moving_mesh_started = false;
 
@@ -86,6 +82,7 @@ namespace impm
       }
     if (contact != nullptr)
       {
+        mass_gradient.reinit(mass);
         // int N_I over a Cartesian cell: its volume / 2^dim at each vertex.
         node_volume.reinit(mass);
         dealii::Vector<double> local(n_dofs);

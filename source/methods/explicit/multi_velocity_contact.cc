@@ -51,13 +51,12 @@ namespace impm
   }
 
   template <int dim>
-  unsigned int
+  void
   MultiVelocityContact<dim>::correct(const std::vector<BodyNodes> &bodies,
                                      const unsigned int           *owned,
                                      const unsigned int            n_owned,
                                      const Vector &node_volume) const
   {
-    unsigned int                 n_corrected = 0;
     std::vector<unsigned int>    present;
     std::vector<std::array<double, dim>> normal(bodies.size());
     present.reserve(bodies.size());
@@ -138,10 +137,8 @@ namespace impm
             for (unsigned int d = 0; d < dim; ++d)
               v.local_element(k + d) -=
                 approach * normal[b][d] + slip * relative[d];
-            ++n_corrected;
           }
       }
-    return n_corrected;
   }
 
   template class MultiVelocityContact<1>;

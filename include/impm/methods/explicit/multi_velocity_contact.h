@@ -84,8 +84,8 @@ namespace impm
     /// layout: vertex by vertex, component fastest; the others skipped)
     /// where the bodies' volumes fill @p node_volume (int N_I). Writes
     /// owned entries only; the caller applies the constraints and updates
-    /// the ghosts. Returns the number of corrected body-nodes.
-    unsigned int
+    /// the ghosts.
+    void
     correct(const std::vector<BodyNodes> &bodies,
             const unsigned int           *owned,
             const unsigned int            n_owned,
