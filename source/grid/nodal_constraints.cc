@@ -40,6 +40,14 @@ namespace impm
   }
 
   void
+  NodalConstraints::distribute_and_import(Vector &vector) const
+  {
+    vector.zero_out_ghost_values();
+    distribute(vector);
+    vector.update_ghost_values();
+  }
+
+  void
   NodalConstraints::distribute(Vector &vector) const
   {
     for (const auto &[row, value] : prescribed)

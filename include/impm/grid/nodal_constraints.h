@@ -38,6 +38,11 @@ namespace impm
     /// when a master is a ghost, and are not updated afterwards.
     void
     distribute(Vector &vector) const;
+    /// distribute() after an update of @p vector's owned entries: its ghost
+    /// entries zeroed first and imported after, so that all of them hold
+    /// the conditions (the velocity conditions after each nodal update).
+    void
+    distribute_and_import(Vector &vector) const;
 
     /// Entries (local index of a locally owned entry, value) that
     /// distribute() sets first, before the lines, so that a line may read

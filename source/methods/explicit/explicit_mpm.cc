@@ -534,9 +534,7 @@ namespace impm
         velocity_stress.local_element(k) =
           m > 0 ? momentum.local_element(k) / m : 0.;
       }
-    velocity_stress.zero_out_ghost_values();
-    grid.local_velocity_constraints.distribute(velocity_stress);
-    velocity_stress.update_ghost_values();
+    grid.local_velocity_constraints.distribute_and_import(velocity_stress);
   }
 
   template <int dim>
@@ -584,12 +582,7 @@ namespace impm
     contact->correct(nodes, active.data(), n_active_owned, node_volume);
     // The velocity conditions hold after the correction too.
     for (BodyFields &body : body_fields)
-      {
-        Vector &v = body.*velocity;
-        v.zero_out_ghost_values();
-        grid.local_velocity_constraints.distribute(v);
-        v.update_ghost_values();
-      }
+      grid.local_velocity_constraints.distribute_and_import(body.*velocity);
   }
 
   template <int dim>
@@ -599,8 +592,6 @@ namespace impm
     if (contact == nullptr)
       return;
     PhaseTimer phase(timer, "contact");
-    mass.zero_out_ghost_values();
-    velocity_new.zero_out_ghost_values();
     for (unsigned int a = 0; a < n_active_owned; ++a)
       {
         const unsigned int k = active[a];
@@ -613,8 +604,8 @@ namespace impm
         mass.local_element(k)         = m;
         velocity_new.local_element(k) = m > 0 ? p / m : 0.;
       }
-    grid.local_velocity_constraints.distribute(velocity_new);
-    velocity_new.update_ghost_values();
+    mass.update_ghost_values();
+    grid.local_velocity_constraints.distribute_and_import(velocity_new);
   }
 
   template <int dim>
@@ -737,9 +728,7 @@ namespace impm
                        Utilities::to_string(time) +
                        " (dt = " + Utilities::to_string(dt) +
                        "); the time step is above the critical one.");
-    velocity.zero_out_ghost_values();
-    grid.local_velocity_constraints.distribute(velocity);
-    velocity.update_ghost_values();
+    grid.local_velocity_constraints.distribute_and_import(velocity);
 
     // Stress from v^{n+1/2} in the configuration of t^n (eq. 27-28), then
     // the mesh moves: u^{n+1} = u^n + dt v^{n+1/2} (eq. 9).

@@ -34,7 +34,7 @@ namespace impm
       if (level_set.type[c] == CellType::fluid)
         for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
           for (unsigned int d = 0; d < dim; ++d)
-            fluid_node(cell_dofs[c][vertex][d]) = 1;
+            fluid_node.local_element(cell_local_dofs[c][vertex][d]) = 1;
     fluid_node.compress(VectorOperation::max);
     fluid_node.update_ghost_values();
 
@@ -46,30 +46,32 @@ namespace impm
     // reach them).
     for (unsigned int pass = into_air ? 0 : 1; pass < 2; ++pass)
       {
-        const auto is_source = [&](const types::global_dof_index i) {
-          return pass == 0 ? fluid_node(i) > 0 : m(i) > 0;
+        const auto is_source = [&](const unsigned int i) {
+          return pass == 0 ? fluid_node.local_element(i) > 0 :
+                             m.local_element(i) > 0;
         };
         zero_in_region(gradient); // scratch: sums
         zero_in_region(weight);   // scratch: counts
         for (const unsigned int c : level_set.owned_region)
           {
+            const auto  &dofs      = cell_local_dofs[c];
             unsigned int n_sources = 0;
             for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-              n_sources += is_source(cell_dofs[c][vertex][0]);
+              n_sources += is_source(dofs[vertex][0]);
             if (n_sources == 0 || n_sources == n_vertices)
               continue;
             for (unsigned int d = 0; d < dim; ++d)
               {
                 double mean = 0;
                 for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-                  if (is_source(cell_dofs[c][vertex][d]))
-                    mean += v(cell_dofs[c][vertex][d]);
+                  if (is_source(dofs[vertex][d]))
+                    mean += v.local_element(dofs[vertex][d]);
                 mean /= n_sources;
                 for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-                  if (!is_source(cell_dofs[c][vertex][d]))
+                  if (!is_source(dofs[vertex][d]))
                     {
-                      gradient(cell_dofs[c][vertex][d]) += mean;
-                      weight(cell_dofs[c][vertex][d]) += 1;
+                      gradient.local_element(dofs[vertex][d]) += mean;
+                      weight.local_element(dofs[vertex][d]) += 1;
                     }
               }
           }
@@ -86,18 +88,28 @@ namespace impm
               gradient.local_element(k) / weight.local_element(k);
         v.update_ghost_values();
       }
-    v.zero_out_ghost_values();
-    grid.local_velocity_constraints.distribute(v);
-    v.update_ghost_values();
+    grid.local_velocity_constraints.distribute_and_import(v);
   }
 
+  // velocity_at() and rk3_position() run three times per point and step
+  // (G2P, shorten_path()): written per component on local indices, with the
+  // own cell tried before the neighbours, the same operations in the same
+  // order as the Point and Tensor arithmetic they replace (the same bits).
   template <int dim>
   Tensor<1, dim>
   IncompressibleMPM<dim>::velocity_at(const unsigned int c,
                                       const Point<dim>  &x) const
   {
-    const int                              found = table.find_near(c, x);
-    const unsigned int                     k     = found >= 0 ? found : c;
+    bool inside = true;
+    for (unsigned int d = 0; d < dim; ++d)
+      inside = inside && x[d] >= table.lower[c][d] &&
+               x[d] <= table.lower[c][d] + table.extents[c][d];
+    unsigned int k = c;
+    if (!inside)
+      {
+        const int found = table.find_near(c, x);
+        k               = found >= 0 ? found : c;
+      }
     std::array<std::array<double, 2>, dim> w;
     for (unsigned int d = 0; d < dim; ++d)
       {
@@ -108,6 +120,8 @@ namespace impm
                             (x[d] - table.lower[k][d]) / table.extents[k][d]));
         w[d] = {{1 - xi, xi}};
       }
+    const auto    &dofs = cell_local_dofs[k];
+    const Vector  &v    = mpm.velocity_new;
     Tensor<1, dim> u;
     for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
       {
@@ -115,7 +129,11 @@ namespace impm
         for (unsigned int d = 0; d < dim; ++d)
           N *= w[d][(vertex >> d) & 1];
         for (unsigned int d = 0; d < dim; ++d)
-          u[d] += N * mpm.velocity_new(cell_dofs[k][vertex][d]);
+          {
+            Assert(dofs[vertex][d] != numbers::invalid_unsigned_int,
+                   ExcInternalError());
+            u[d] += N * v.local_element(dofs[vertex][d]);
+          }
       }
     return u;
   }
@@ -127,9 +145,18 @@ namespace impm
                                        const Tensor<1, dim> &v0,
                                        const double          dt) const
   {
-    const Point<dim> x1 = x0 + dt * v0;
-    const Point<dim> x2 = 0.75 * x0 + 0.25 * (x1 + dt * velocity_at(c, x1));
-    return (1. / 3.) * x0 + (2. / 3.) * (x2 + dt * velocity_at(c, x2));
+    // x1 = x0 + dt v0, x2 = 3/4 x0 + 1/4 (x1 + dt v(x1)),
+    // x = 1/3 x0 + 2/3 (x2 + dt v(x2)).
+    Point<dim> x1, x2, x;
+    for (unsigned int d = 0; d < dim; ++d)
+      x1[d] = x0[d] + dt * v0[d];
+    const Tensor<1, dim> v1 = velocity_at(c, x1);
+    for (unsigned int d = 0; d < dim; ++d)
+      x2[d] = 0.75 * x0[d] + 0.25 * (x1[d] + dt * v1[d]);
+    const Tensor<1, dim> v2 = velocity_at(c, x2);
+    for (unsigned int d = 0; d < dim; ++d)
+      x[d] = (1. / 3.) * x0[d] + (2. / 3.) * (x2[d] + dt * v2[d]);
+    return x;
   }
 
   template <int dim>

@@ -168,6 +168,21 @@ namespace impm
       }
     for (Vector *field : {&gradient, &weight, &fluid_node, &velocity_star})
       mpm.add_nodal_field(*field);
+    // The nodal vectors share one partitioner: the owned and ghost entries
+    // of the relevant dofs (every dof of a ghost cell); a dof outside it is
+    // marked invalid, and no per-point loop reads it.
+    const auto &partitioner = *gradient.get_partitioner();
+    cell_local_dofs.assign(table.n_cells(), {});
+    for (unsigned int k = 0; k < table.n_cells(); ++k)
+      for (unsigned int v = 0; v < (1u << dim); ++v)
+        for (unsigned int c = 0; c < dim; ++c)
+          {
+            const types::global_dof_index i = cell_dofs[k][v][c];
+            cell_local_dofs[k][v][c] =
+              partitioner.in_local_range(i) || partitioner.is_ghost_entry(i) ?
+                partitioner.global_to_local(i) :
+                numbers::invalid_unsigned_int;
+          }
     if (with_solids)
       mpm.add_nodal_field(nodal_volume);
   }
@@ -435,7 +450,6 @@ namespace impm
     // for the fluid and the solid (doc/solids_and_fsi.md).
     Vector      &v     = mpm.velocity_new;
     const double scale = dt / fluid.density;
-    v.zero_out_ghost_values();
     for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
       if (const unsigned int k = mpm.active_dofs()[a];
           mpm.mass.local_element(k) > 0)
@@ -444,8 +458,7 @@ namespace impm
              dt * nodal_volume.local_element(k) / mpm.mass.local_element(k) :
              scale) *
           gradient.local_element(k);
-    grid.local_velocity_constraints.distribute(v);
-    v.update_ghost_values();
+    grid.local_velocity_constraints.distribute_and_import(v);
     double dt_taken = shorten_step(dt);
 
     // How far the nodal correction is from a projection: the divergence

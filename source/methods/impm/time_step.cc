@@ -140,15 +140,13 @@ namespace impm
     // v^{n+1} - v^n is linear in dt (gravity, viscous force, and the
     // pressure of (rho / dt) div v*, up to the correction of div v^n).
     Vector &v = mpm.velocity_new;
-    v.zero_out_ghost_values();
     for (unsigned int a = 0; a < mpm.n_active_owned; ++a)
       if (const unsigned int k = mpm.active_dofs()[a];
           mpm.mass.local_element(k) > 0)
         v.local_element(k) =
           mpm.velocity_old.local_element(k) +
           ratio * (v.local_element(k) - mpm.velocity_old.local_element(k));
-    grid.local_velocity_constraints.distribute(v);
-    v.update_ghost_values();
+    grid.local_velocity_constraints.distribute_and_import(v);
   }
 
   template <int dim>

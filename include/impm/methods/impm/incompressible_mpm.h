@@ -300,10 +300,14 @@ namespace impm
     /// The body force per unit mass, updated before each step (BodyForce).
     const Tensor<1, dim>      &body_force;
 
-    /// Per cell of the table, its velocity dofs [vertex][component].
+    /// Per cell of the table, its velocity dofs [vertex][component], and
+    /// the same as indices into the nodal vectors' local storage (the
+    /// per-point loops: no global-to-local lookup per read).
     std::vector<
       std::array<std::array<types::global_dof_index, dim>, (1u << dim)>>
-                        cell_dofs;
+      cell_dofs;
+    std::vector<std::array<std::array<unsigned int, dim>, (1u << dim)>>
+                        cell_local_dofs;
     unsigned int        dof_cache_generation = 0;
     /// div v* and div v^n at the cell centres (eq. 29), and the right-hand
     /// sides of the two solves of a step.
