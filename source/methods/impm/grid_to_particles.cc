@@ -91,10 +91,11 @@ namespace impm
     grid.local_velocity_constraints.distribute_and_import(v);
   }
 
-  // velocity_at() and rk3_position() run three times per point and step
-  // (G2P, shorten_path()): written per component on local indices, with the
-  // own cell tried before the neighbours, the same operations in the same
-  // order as the Point and Tensor arithmetic they replace (the same bits).
+  // rk3_position() runs once per point and step in G2P (and again in
+  // shorten_path() when a step may cross a cell), velocity_at() twice in it:
+  // written per component on local indices, with the own cell tried before
+  // the neighbours, the same operations in the same order as the Point and
+  // Tensor arithmetic they replace (the same bits).
   template <int dim>
   Tensor<1, dim>
   IncompressibleMPM<dim>::velocity_at(const unsigned int c,
