@@ -592,6 +592,7 @@ namespace impm
     if (contact == nullptr)
       return;
     PhaseTimer phase(timer, "contact");
+    mass.zero_out_ghost_values();
     for (unsigned int a = 0; a < n_active_owned; ++a)
       {
         const unsigned int k = active[a];
@@ -604,7 +605,6 @@ namespace impm
         mass.local_element(k)         = m;
         velocity_new.local_element(k) = m > 0 ? p / m : 0.;
       }
-    mass.update_ghost_values();
     grid.local_velocity_constraints.distribute_and_import(velocity_new);
   }
 
