@@ -53,17 +53,18 @@ namespace impm
       return values;
     }
 
-    /// A cell's dofs from the [vertex][component] cache in the finite
-    /// element's order (that of get_dof_indices()).
+    /// A cell's global dofs from the [vertex][component] cache of local
+    /// indices, in the finite element's order (that of get_dof_indices()).
     template <int dim, typename Array>
     void
     cell_dofs_in_fe_order(const BackgroundGrid<dim>            &grid,
                           const Array                          &cached,
+                          const Utilities::MPI::Partitioner    &partitioner,
                           std::vector<types::global_dof_index> &dofs)
     {
       for (unsigned int v = 0; v < (1u << dim); ++v)
         for (unsigned int a = 0; a < dim; ++a)
-          dofs[grid.local_dof[v][a]] = cached[v][a];
+          dofs[grid.local_dof[v][a]] = partitioner.local_to_global(cached[v][a]);
     }
   } // namespace
 
@@ -95,7 +96,8 @@ namespace impm
   ImplicitViscosity<dim>::reinit(const BackgroundGrid<dim>       &grid,
                                  const CellTable<dim>            &table,
                                  const std::vector<unsigned int> &pattern_cells,
-                                 const CellDofs                  &cell_dofs)
+                                 const CellDofs                  &cell_dofs,
+                                 const Utilities::MPI::Partitioner &partitioner)
   {
     if (generation != table.generation)
       {
@@ -131,7 +133,7 @@ namespace impm
     for (const unsigned int c : pattern_cells)
       {
         in_pattern[c] = 1;
-        cell_dofs_in_fe_order(grid, cell_dofs[c], dofs);
+        cell_dofs_in_fe_order(grid, cell_dofs[c], partitioner, dofs);
         increment_constraints.add_entries_local_to_global(dofs,
                                                           sparsity,
                                                           false);
@@ -168,7 +170,7 @@ namespace impm
     const unsigned int n_dofs = dofs.size();
     for (const unsigned int c : pattern_cells)
       {
-        cell_dofs_in_fe_order(grid, cell_dofs[c], dofs);
+        cell_dofs_in_fe_order(grid, cell_dofs[c], partitioner, dofs);
         bool fast = true;
         for (const auto i : dofs)
           if (!grid.locally_owned_dofs.is_element(i) ||
@@ -212,7 +214,8 @@ namespace impm
                                 Vector                          &velocity,
                                 Vector                          *velocity_star)
   {
-    Timer timer;
+    Timer       timer;
+    const auto &partitioner = *mass.get_partitioner();
     // The sparsity lasts while the cells with points stay in the region it
     // was built on (three layers around them then): several steps.
     bool covered = generation == table.generation && matrix.m() > 0;
@@ -220,7 +223,7 @@ namespace impm
       if (covered && !in_pattern[c])
         covered = false;
     if (Utilities::MPI::logical_or(!covered, grid.communicator))
-      reinit(grid, table, pattern_cells, cell_dofs);
+      reinit(grid, table, pattern_cells, cell_dofs, partitioner);
 
     using Props                       = ParticleProperties<dim>;
     constexpr unsigned int n_vertices = 1u << dim;
@@ -282,7 +285,7 @@ namespace impm
                     viscosity * ((a == e ? laplace : 0.) + g(v, w, e, a) -
                                  2. / dim * g(v, w, a, e));
             }
-        cell_dofs_in_fe_order(grid, cell_dofs[c], dofs);
+        cell_dofs_in_fe_order(grid, cell_dofs[c], partitioner, dofs);
         for (unsigned int i = 0; i < n_dofs; ++i)
           cell_velocity[i] = velocity(dofs[i]);
         cell_matrix.vmult(cell_rhs, cell_velocity);
@@ -306,7 +309,6 @@ namespace impm
           }
       }
     // M / dt at the owned nodes with mass that delta is free at.
-    const auto &partitioner = *mass.get_partitioner();
     for (unsigned int a = 0; a < n_active_owned; ++a)
       {
         const unsigned int            k = active_dofs[a];

@@ -151,38 +151,34 @@ namespace impm
   IncompressibleMPM<dim>::update_dof_cache()
   {
     table.update(grid);
-    if (dof_cache_generation == table.generation && !cell_dofs.empty())
+    if (dof_cache_generation == table.generation && !cell_local_dofs.empty())
       return;
     dof_cache_generation = table.generation;
-    cell_dofs.assign(table.n_cells(), {});
+    for (Vector *field : {&gradient, &weight, &fluid_node, &velocity_star})
+      mpm.add_nodal_field(*field);
+    // The nodal vectors share one partitioner: the owned and ghost entries
+    // of the relevant dofs (every dof of a ghost cell); a dof outside it
+    // (an artificial cell's) is marked invalid, and no loop reads it.
+    const auto &partitioner = *gradient.get_partitioner();
+    cell_local_dofs.assign(table.n_cells(), {});
     std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
     for (const auto &cell : grid.dof_handler.active_cell_iterators())
       {
+        auto &local = cell_local_dofs[cell->active_cell_index()];
+        for (auto &vertex : local)
+          vertex.fill(numbers::invalid_unsigned_int);
         if (cell->is_artificial())
           continue;
         cell->get_dof_indices(dofs);
         for (unsigned int v = 0; v < (1u << dim); ++v)
           for (unsigned int c = 0; c < dim; ++c)
-            cell_dofs[cell->active_cell_index()][v][c] =
-              dofs[grid.local_dof[v][c]];
+            {
+              const types::global_dof_index i = dofs[grid.local_dof[v][c]];
+              if (partitioner.in_local_range(i) ||
+                  partitioner.is_ghost_entry(i))
+                local[v][c] = partitioner.global_to_local(i);
+            }
       }
-    for (Vector *field : {&gradient, &weight, &fluid_node, &velocity_star})
-      mpm.add_nodal_field(*field);
-    // The nodal vectors share one partitioner: the owned and ghost entries
-    // of the relevant dofs (every dof of a ghost cell); a dof outside it is
-    // marked invalid, and no per-point loop reads it.
-    const auto &partitioner = *gradient.get_partitioner();
-    cell_local_dofs.assign(table.n_cells(), {});
-    for (unsigned int k = 0; k < table.n_cells(); ++k)
-      for (unsigned int v = 0; v < (1u << dim); ++v)
-        for (unsigned int c = 0; c < dim; ++c)
-          {
-            const types::global_dof_index i = cell_dofs[k][v][c];
-            cell_local_dofs[k][v][c] =
-              partitioner.in_local_range(i) || partitioner.is_ghost_entry(i) ?
-                partitioner.global_to_local(i) :
-                numbers::invalid_unsigned_int;
-          }
     if (with_solids)
       mpm.add_nodal_field(nodal_volume);
   }
@@ -417,7 +413,7 @@ namespace impm
                                  points,
                                  mpm.occupied_cells(),
                                  level_set.owned_region,
-                                 cell_dofs,
+                                 cell_local_dofs,
                                  mpm.active_dofs(),
                                  mpm.n_active_owned,
                                  mpm.mass,
@@ -531,7 +527,7 @@ namespace impm
         Tensor<1, dim> u;
         for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
           for (unsigned int d = 0; d < dim; ++d)
-            u[d] += v(cell_dofs[c][vertex][d]);
+            u[d] += v.local_element(cell_local_dofs[c][vertex][d]);
         centre_velocity[c] = u / (1u << dim);
       }
     advected.advect(table, centre_velocity, dt, level_set.phi);

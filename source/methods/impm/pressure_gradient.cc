@@ -56,10 +56,12 @@ namespace impm
               const unsigned int bit = 1u << (2 * d + ((vertex >> d) & 1));
               if ((walls & bit) != 0)
                 continue;
-              const auto dof = cell_dofs[c][vertex][d];
+              const unsigned int dof = cell_local_dofs[c][vertex][d];
               sum += (((vertex >> d) & 1) ? 1. : -1.) / table.extents[c][d] *
-                     ((inflow & bit) != 0 ? grid.inflow_velocity(dof) :
-                                            v(dof));
+                     ((inflow & bit) != 0 ?
+                        grid.inflow_velocity(
+                          v.get_partitioner()->local_to_global(dof)) :
+                        v.local_element(dof));
             }
         div[c] = half_power * sum;
       }
@@ -124,11 +126,13 @@ namespace impm
           for (unsigned int i = 0; i < GeometryInfo<dim>::vertices_per_face;
                ++i)
             {
-              const auto dof =
-                cell_dofs[c][GeometryInfo<dim>::face_to_cell_vertices(face, i)]
-                         [f->direction];
-              grad(dof) += g;
-              weight(dof) += 1;
+              const unsigned int dof =
+                cell_local_dofs[c]
+                               [GeometryInfo<dim>::face_to_cell_vertices(face,
+                                                                         i)]
+                               [f->direction];
+              grad.local_element(dof) += g;
+              weight.local_element(dof) += 1;
             }
         }
     grad.compress(VectorOperation::add);

@@ -49,10 +49,11 @@ namespace impm
   {
   public:
     using Vector = LinearAlgebra::distributed::Vector<double>;
-    /// Per cell of the table, its velocity dofs [vertex][component]
-    /// (IncompressibleMPM's cache).
-    using CellDofs = std::vector<
-      std::array<std::array<types::global_dof_index, dim>, (1u << dim)>>;
+    /// Per cell of the table, its velocity dofs [vertex][component] as
+    /// indices into the nodal vectors' local storage (IncompressibleMPM's
+    /// cache; the partitioner of @p mass in solve() gives the global ones).
+    using CellDofs =
+      std::vector<std::array<std::array<unsigned int, dim>, (1u << dim)>>;
 
     /// `Viscous step` in the subsection the caller has entered
     /// (Incompressible).
@@ -120,10 +121,11 @@ namespace impm
     /// The constraints of delta for the grid of `generation` (if it
     /// changed), the sparsity and the matrix on @p pattern_cells.
     void
-    reinit(const BackgroundGrid<dim>       &grid,
-           const CellTable<dim>            &table,
-           const std::vector<unsigned int> &pattern_cells,
-           const CellDofs                  &cell_dofs);
+    reinit(const BackgroundGrid<dim>           &grid,
+           const CellTable<dim>                &table,
+           const std::vector<unsigned int>     &pattern_cells,
+           const CellDofs                      &cell_dofs,
+           const Utilities::MPI::Partitioner &partitioner);
 
     unsigned int generation = ~0u;
     /// Per cell of the table: whether the sparsity covers it.

@@ -300,12 +300,9 @@ namespace impm
     /// The body force per unit mass, updated before each step (BodyForce).
     const Tensor<1, dim>      &body_force;
 
-    /// Per cell of the table, its velocity dofs [vertex][component], and
-    /// the same as indices into the nodal vectors' local storage (the
-    /// per-point loops: no global-to-local lookup per read).
-    std::vector<
-      std::array<std::array<types::global_dof_index, dim>, (1u << dim)>>
-      cell_dofs;
+    /// Per cell of the table, its velocity dofs [vertex][component] as
+    /// indices into the nodal vectors' local storage (no global-to-local
+    /// lookup per read; the vectors' partitioner gives the global ones).
     std::vector<std::array<std::array<unsigned int, dim>, (1u << dim)>>
                         cell_local_dofs;
     unsigned int        dof_cache_generation = 0;
