@@ -274,7 +274,7 @@ namespace impm
                 // nodes of a viscous wave fell slower than gravity and the
                 // wave was 50 % slow (doc/incompressible_mpm.md, "The
                 // viscous mass floor"). Owned dofs are numbered vertex by
-                // vertex, component fastest (update_dof_cache checks it).
+                // vertex, component fastest (reinit_nodal_fields checks it).
                 const double b = body_force[k % dim];
                 velocity_new.local_element(k) =
                   v_old + dt * (b + (force.local_element(k) - m * b) / m_update);

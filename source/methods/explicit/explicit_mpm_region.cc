@@ -53,17 +53,20 @@ namespace impm
     displacement.reinit(mass);
     moving_mesh_started = false;
 
-    // Every locally owned cell's nodal entries, as indices into the vectors'
-    // local storage (owned, then ghost), so the particle loops neither look
-    // up global indices nor go through the constraints where a cell has no
-    // hanging node.
+    // Every owned and ghost cell's nodal entries, as indices into the
+    // vectors' local storage (owned, then ghost), so the particle loops
+    // neither look up global indices nor go through the constraints where a
+    // cell has no hanging node (iMPM's RK3 stages reach into ghost cells).
     cells.update(grid);
     const auto                          &partitioner = *mass.get_partitioner();
     const unsigned int                   n_dofs = grid.fe.n_dofs_per_cell();
     std::vector<types::global_dof_index> dof_indices(n_dofs);
-    cell_dofs.assign(cells.n_cells(), {});
+    std::array<unsigned int, n_vertices * dim> none;
+    none.fill(numbers::invalid_unsigned_int);
+    cell_dofs.assign(cells.n_cells(), none);
     cell_constrained.assign(cells.n_cells(), 0);
-    for (const unsigned int j : cells.owned_cells)
+    for (const auto *list : {&cells.owned_cells, &cells.ghost_cells})
+      for (const unsigned int j : *list)
       {
         grid.dof_cell(cells.cells[j])->get_dof_indices(dof_indices);
         for (unsigned int v = 0; v < n_vertices; ++v)

@@ -27,6 +27,7 @@ namespace impm
     constexpr unsigned int n_vertices = 1u << dim;
     Vector                &v          = mpm.velocity_new;
     const Vector          &m          = mpm.mass;
+    const auto            &cell_dofs  = mpm.local_cell_dofs();
 
     // Fluid nodes: the vertices of fluid cells.
     zero_in_region(fluid_node);
@@ -34,7 +35,7 @@ namespace impm
       if (level_set.type[c] == CellType::fluid)
         for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
           for (unsigned int d = 0; d < dim; ++d)
-            fluid_node.local_element(cell_local_dofs[c][vertex][d]) = 1;
+            fluid_node.local_element(cell_dofs[c][vertex * dim + d]) = 1;
     fluid_node.compress(VectorOperation::max);
     fluid_node.update_ghost_values();
 
@@ -54,24 +55,24 @@ namespace impm
         zero_in_region(weight);   // scratch: counts
         for (const unsigned int c : level_set.owned_region)
           {
-            const auto  &dofs      = cell_local_dofs[c];
+            const auto  &dofs      = cell_dofs[c];
             unsigned int n_sources = 0;
             for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-              n_sources += is_source(dofs[vertex][0]);
+              n_sources += is_source(dofs[vertex * dim]);
             if (n_sources == 0 || n_sources == n_vertices)
               continue;
             for (unsigned int d = 0; d < dim; ++d)
               {
                 double mean = 0;
                 for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-                  if (is_source(dofs[vertex][d]))
-                    mean += v.local_element(dofs[vertex][d]);
+                  if (is_source(dofs[vertex * dim + d]))
+                    mean += v.local_element(dofs[vertex * dim + d]);
                 mean /= n_sources;
                 for (unsigned int vertex = 0; vertex < n_vertices; ++vertex)
-                  if (!is_source(dofs[vertex][d]))
+                  if (!is_source(dofs[vertex * dim + d]))
                     {
-                      gradient.local_element(dofs[vertex][d]) += mean;
-                      weight.local_element(dofs[vertex][d]) += 1;
+                      gradient.local_element(dofs[vertex * dim + d]) += mean;
+                      weight.local_element(dofs[vertex * dim + d]) += 1;
                     }
               }
           }
@@ -121,7 +122,7 @@ namespace impm
                             (x[d] - table.lower[k][d]) / table.extents[k][d]));
         w[d] = {{1 - xi, xi}};
       }
-    const auto    &dofs = cell_local_dofs[k];
+    const auto    &dofs = mpm.local_cell_dofs()[k];
     const Vector  &v    = mpm.velocity_new;
     Tensor<1, dim> u;
     for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
@@ -131,9 +132,9 @@ namespace impm
           N *= w[d][(vertex >> d) & 1];
         for (unsigned int d = 0; d < dim; ++d)
           {
-            Assert(dofs[vertex][d] != numbers::invalid_unsigned_int,
+            Assert(dofs[vertex * dim + d] != numbers::invalid_unsigned_int,
                    ExcInternalError());
-            u[d] += N * v.local_element(dofs[vertex][d]);
+            u[d] += N * v.local_element(dofs[vertex * dim + d]);
           }
       }
     return u;

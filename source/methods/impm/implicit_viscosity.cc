@@ -53,8 +53,8 @@ namespace impm
       return values;
     }
 
-    /// A cell's global dofs from the [vertex][component] cache of local
-    /// indices, in the finite element's order (that of get_dof_indices()).
+    /// A cell's global dofs from its local indices (vertex-major), in the
+    /// finite element's order (that of get_dof_indices()).
     template <int dim, typename Array>
     void
     cell_dofs_in_fe_order(const BackgroundGrid<dim>            &grid,
@@ -64,7 +64,8 @@ namespace impm
     {
       for (unsigned int v = 0; v < (1u << dim); ++v)
         for (unsigned int a = 0; a < dim; ++a)
-          dofs[grid.local_dof[v][a]] = partitioner.local_to_global(cached[v][a]);
+          dofs[grid.local_dof[v][a]] =
+            partitioner.local_to_global(cached[v * dim + a]);
     }
   } // namespace
 

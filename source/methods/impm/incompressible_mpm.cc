@@ -148,37 +148,14 @@ namespace impm
 
   template <int dim>
   void
-  IncompressibleMPM<dim>::update_dof_cache()
+  IncompressibleMPM<dim>::update_nodal_fields()
   {
     table.update(grid);
-    if (dof_cache_generation == table.generation && !cell_local_dofs.empty())
+    if (nodal_fields_generation == table.generation && gradient.size() > 0)
       return;
-    dof_cache_generation = table.generation;
+    nodal_fields_generation = table.generation;
     for (Vector *field : {&gradient, &weight, &fluid_node, &velocity_star})
       mpm.add_nodal_field(*field);
-    // The nodal vectors share one partitioner: the owned and ghost entries
-    // of the relevant dofs (every dof of a ghost cell); a dof outside it
-    // (an artificial cell's) is marked invalid, and no loop reads it.
-    const auto &partitioner = *gradient.get_partitioner();
-    cell_local_dofs.assign(table.n_cells(), {});
-    std::vector<types::global_dof_index> dofs(grid.fe.n_dofs_per_cell());
-    for (const auto &cell : grid.dof_handler.active_cell_iterators())
-      {
-        auto &local = cell_local_dofs[cell->active_cell_index()];
-        for (auto &vertex : local)
-          vertex.fill(numbers::invalid_unsigned_int);
-        if (cell->is_artificial())
-          continue;
-        cell->get_dof_indices(dofs);
-        for (unsigned int v = 0; v < (1u << dim); ++v)
-          for (unsigned int c = 0; c < dim; ++c)
-            {
-              const types::global_dof_index i = dofs[grid.local_dof[v][c]];
-              if (partitioner.in_local_range(i) ||
-                  partitioner.is_ghost_entry(i))
-                local[v][c] = partitioner.global_to_local(i);
-            }
-      }
     if (with_solids)
       mpm.add_nodal_field(nodal_volume);
   }
@@ -187,7 +164,7 @@ namespace impm
   void
   IncompressibleMPM<dim>::update_free_surface()
   {
-    update_dof_cache();
+    update_nodal_fields();
     Timer                     timer;
     std::optional<PhaseTimer> phase;
     phase.emplace(mpm.timer, "level set");
@@ -348,7 +325,7 @@ namespace impm
     // that the first statistics row and frame have one. The increment
     // v* - v^n = dt a does not depend on dt (the stress is zero before the
     // first G2P, so the viscous mass floor does not act): any dt will do.
-    update_dof_cache();
+    update_nodal_fields();
     update_free_surface();
     mpm.update_active_region(level_set.region);
     mpm.particle_to_grid(/*forces=*/true);
@@ -387,7 +364,7 @@ namespace impm
                                const double                   time)
   {
     Timer timer;
-    update_dof_cache();
+    update_nodal_fields();
     // 3, first: the free surface needs the points only, and it gives the
     // cells this step visits (LevelSet::region).
     update_free_surface();
@@ -413,7 +390,7 @@ namespace impm
                                  points,
                                  mpm.occupied_cells(),
                                  level_set.owned_region,
-                                 cell_local_dofs,
+                                 mpm.local_cell_dofs(),
                                  mpm.active_dofs(),
                                  mpm.n_active_owned,
                                  mpm.mass,
@@ -520,14 +497,15 @@ namespace impm
     Timer timer;
     // The grid velocity at the centres: the mean of the cell's vertices
     // (the Q1 interpolant at the centre), extrapolated beyond the surface.
-    const Vector &v = mpm.velocity_new;
+    const Vector &v    = mpm.velocity_new;
+    const auto   &dofs = mpm.local_cell_dofs();
     centre_velocity.resize(table.n_cells());
     for (const unsigned int c : table.owned_cells)
       {
         Tensor<1, dim> u;
         for (unsigned int vertex = 0; vertex < (1u << dim); ++vertex)
           for (unsigned int d = 0; d < dim; ++d)
-            u[d] += v.local_element(cell_local_dofs[c][vertex][d]);
+            u[d] += v.local_element(dofs[c][vertex * dim + d]);
         centre_velocity[c] = u / (1u << dim);
       }
     advected.advect(table, centre_velocity, dt, level_set.phi);

@@ -29,6 +29,7 @@ namespace impm
     // Set on the owned region only (0 in its air cells), the one place it
     // is read: a fill of the whole vector made the step's cost grow with
     // the box (doc/performance.md).
+    const auto &cell_dofs = mpm.local_cell_dofs();
     div.resize(table.n_cells());
     for (const unsigned int c : level_set.owned_region)
       {
@@ -56,7 +57,7 @@ namespace impm
               const unsigned int bit = 1u << (2 * d + ((vertex >> d) & 1));
               if ((walls & bit) != 0)
                 continue;
-              const unsigned int dof = cell_local_dofs[c][vertex][d];
+              const unsigned int dof = cell_dofs[c][vertex * dim + d];
               sum += (((vertex >> d) & 1) ? 1. : -1.) / table.extents[c][d] *
                      ((inflow & bit) != 0 ?
                         grid.inflow_velocity(
@@ -80,6 +81,7 @@ namespace impm
                               const int          air_cell) {
       return pressure_problem.ghost_pressure(fluid_cell, air_cell, phi);
     };
+    const auto &cell_dofs = mpm.local_cell_dofs();
     zero_in_region(grad);
     zero_in_region(weight);
     for (const unsigned int c : level_set.owned_region)
@@ -127,10 +129,9 @@ namespace impm
                ++i)
             {
               const unsigned int dof =
-                cell_local_dofs[c]
-                               [GeometryInfo<dim>::face_to_cell_vertices(face,
-                                                                         i)]
-                               [f->direction];
+                cell_dofs[c][GeometryInfo<dim>::face_to_cell_vertices(face, i) *
+                               dim +
+                             f->direction];
               grad.local_element(dof) += g;
               weight.local_element(dof) += 1;
             }

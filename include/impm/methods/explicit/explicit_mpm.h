@@ -109,6 +109,15 @@ namespace impm
       return cells;
     }
 
+    /// Per cell of cell_table(): its nodal entries as indices into the
+    /// nodal vectors' local storage, vertex-major ([vertex * dim +
+    /// component]); owned and ghost cells, invalid for artificial ones.
+    const std::vector<std::array<unsigned int, (1u << dim) * dim>> &
+    local_cell_dofs() const
+    {
+      return cell_dofs;
+    }
+
     /// The region's nodal entries as indices into the vectors' local
     /// storage: the locally owned ones first, n_active_owned of them, then
     /// ghost ones.
@@ -420,9 +429,10 @@ namespace impm
       return values;
     }
 
-    /// Per locally owned cell (CellTable index; empty for the others): its
-    /// nodal entries as indices into the vectors' local storage,
-    /// vertex-major, and whether any of them is a hanging node.
+    /// Per owned and ghost cell (CellTable index; invalid indices for the
+    /// artificial ones): its nodal entries as indices into the vectors'
+    /// local storage, vertex-major, and whether any of them is a hanging
+    /// node.
     std::vector<std::array<unsigned int, n_vertices * dim>> cell_dofs;
     std::vector<unsigned char>                              cell_constrained;
 

@@ -49,11 +49,12 @@ namespace impm
   {
   public:
     using Vector = LinearAlgebra::distributed::Vector<double>;
-    /// Per cell of the table, its velocity dofs [vertex][component] as
-    /// indices into the nodal vectors' local storage (IncompressibleMPM's
-    /// cache; the partitioner of @p mass in solve() gives the global ones).
+    /// Per cell of the table, its velocity dofs as indices into the nodal
+    /// vectors' local storage, [vertex * dim + component]
+    /// (ExplicitMPM::local_cell_dofs(); the partitioner of @p mass in
+    /// solve() gives the global ones).
     using CellDofs =
-      std::vector<std::array<std::array<unsigned int, dim>, (1u << dim)>>;
+      std::vector<std::array<unsigned int, (1u << dim) * dim>>;
 
     /// `Viscous step` in the subsection the caller has entered
     /// (Incompressible).

@@ -259,8 +259,10 @@ namespace impm
                  const Point<dim>     &x0,
                  const Tensor<1, dim> &v0,
                  const double          dt) const;
+    /// The cell table for the present grid, and this class's nodal
+    /// vectors sized alike and registered with the engine (once per grid).
     void
-    update_dof_cache();
+    update_nodal_fields();
     /// The engine's internal force and viscous mass floor for the fluid's
     /// viscosity, the solids and the viscous step.
     void
@@ -300,12 +302,7 @@ namespace impm
     /// The body force per unit mass, updated before each step (BodyForce).
     const Tensor<1, dim>      &body_force;
 
-    /// Per cell of the table, its velocity dofs [vertex][component] as
-    /// indices into the nodal vectors' local storage (no global-to-local
-    /// lookup per read; the vectors' partitioner gives the global ones).
-    std::vector<std::array<std::array<unsigned int, dim>, (1u << dim)>>
-                        cell_local_dofs;
-    unsigned int        dof_cache_generation = 0;
+    unsigned int        nodal_fields_generation = 0;
     /// div v* and div v^n at the cell centres (eq. 29), and the right-hand
     /// sides of the two solves of a step.
     std::vector<double> divergence, kept_divergence, laplacian,
