@@ -67,22 +67,22 @@ namespace impm
     cell_constrained.assign(cells.n_cells(), 0);
     for (const auto *list : {&cells.owned_cells, &cells.ghost_cells})
       for (const unsigned int j : *list)
-      {
-        grid.dof_cell(cells.cells[j])->get_dof_indices(dof_indices);
-        for (unsigned int v = 0; v < n_vertices; ++v)
-          for (unsigned int c = 0; c < dim; ++c)
-            {
-              const auto i              = dof_indices[grid.local_dof[v][c]];
-              cell_dofs[j][v * dim + c] = partitioner.global_to_local(i);
-              // update_grid() reads an owned dof's component as its local
-              // index modulo dim.
-              Assert(!partitioner.in_local_range(i) ||
-                       cell_dofs[j][v * dim + c] % dim == c,
-                     ExcInternalError());
-              if (grid.hanging_node_constraints.is_constrained(i))
-                cell_constrained[j] = 1;
-            }
-      }
+        {
+          grid.dof_cell(cells.cells[j])->get_dof_indices(dof_indices);
+          for (unsigned int v = 0; v < n_vertices; ++v)
+            for (unsigned int c = 0; c < dim; ++c)
+              {
+                const auto i              = dof_indices[grid.local_dof[v][c]];
+                cell_dofs[j][v * dim + c] = partitioner.global_to_local(i);
+                // update_grid() reads an owned dof's component as its local
+                // index modulo dim.
+                Assert(!partitioner.in_local_range(i) ||
+                         cell_dofs[j][v * dim + c] % dim == c,
+                       ExcInternalError());
+                if (grid.hanging_node_constraints.is_constrained(i))
+                  cell_constrained[j] = 1;
+              }
+        }
     if (contact != nullptr)
       {
         mass_gradient.reinit(mass);

@@ -122,10 +122,10 @@ namespace impm
     /// The constraints of delta for the grid of `generation` (if it
     /// changed), the sparsity and the matrix on @p pattern_cells.
     void
-    reinit(const BackgroundGrid<dim>           &grid,
-           const CellTable<dim>                &table,
-           const std::vector<unsigned int>     &pattern_cells,
-           const CellDofs                      &cell_dofs,
+    reinit(const BackgroundGrid<dim>         &grid,
+           const CellTable<dim>              &table,
+           const std::vector<unsigned int>   &pattern_cells,
+           const CellDofs                    &cell_dofs,
            const Utilities::MPI::Partitioner &partitioner);
 
     unsigned int generation = ~0u;
