@@ -320,14 +320,8 @@ namespace impm
   CellTable<dim>::find_near(const unsigned int c, const Point<dim> &p) const
   {
     for (auto k = vertex_neighbors_begin(c); k != vertex_neighbors_end(c); ++k)
-      {
-        bool inside = true;
-        for (unsigned int d = 0; d < dim && inside; ++d)
-          inside =
-            p[d] >= lower[*k][d] && p[d] <= lower[*k][d] + extents[*k][d];
-        if (inside)
-          return static_cast<int>(*k);
-      }
+      if (contains(*k, p))
+        return static_cast<int>(*k);
     return -1;
   }
 

@@ -35,22 +35,6 @@ namespace impm
     std::vector<Point<dim>> probes;
   };
 
-  namespace
-  {
-    template <int dim>
-    bool
-    cell_contains(const CellTable<dim> &table,
-                  const unsigned int    c,
-                  const Point<dim>     &p)
-    {
-      for (unsigned int d = 0; d < dim; ++d)
-        if (p[d] < table.lower[c][d] ||
-            p[d] > table.lower[c][d] + table.extents[c][d])
-          return false;
-      return true;
-    }
-  } // namespace
-
   template <int dim>
   void
   PressureProbesPostprocessor<dim>::declare_parameters(ParameterHandler &prm)
@@ -107,7 +91,7 @@ namespace impm
     std::vector<double> sum(probes.size(), 0.), found(probes.size(), 0.);
     for (unsigned int i = 0; i < probes.size(); ++i)
       for (const unsigned int c : table.owned_cells)
-        if (cell_contains(table, c, probes[i]))
+        if (table.contains(c, probes[i]))
           {
             // On a face between two cells, the first owned one counts.
             if (state.level_set->type[c] == CellType::fluid)

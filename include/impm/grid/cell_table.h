@@ -108,6 +108,16 @@ namespace impm
       return vertex_neighbors.data() + vertex_neighbor_start[c + 1];
     }
 
+    /// Whether the closed box of cell @p c holds @p p.
+    bool
+    contains(const unsigned int c, const Point<dim> &p) const
+    {
+      for (unsigned int d = 0; d < dim; ++d)
+        if (p[d] < lower[c][d] || p[d] > lower[c][d] + extents[c][d])
+          return false;
+      return true;
+    }
+
     /// The index of the cell (among @p c and its vertex neighbours) whose
     /// closed box holds @p p, or -1.
     int

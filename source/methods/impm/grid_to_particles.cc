@@ -102,12 +102,8 @@ namespace impm
   IncompressibleMPM<dim>::velocity_at(const unsigned int c,
                                       const Point<dim>  &x) const
   {
-    bool inside = true;
-    for (unsigned int d = 0; d < dim; ++d)
-      inside = inside && x[d] >= table.lower[c][d] &&
-               x[d] <= table.lower[c][d] + table.extents[c][d];
     unsigned int k = c;
-    if (!inside)
+    if (!table.contains(c, x))
       {
         const int found = table.find_near(c, x);
         k               = found >= 0 ? found : c;
