@@ -2,6 +2,8 @@
 #include <impm/postprocess/interface.h>
 #include <impm/postprocess/postprocess_tools.h>
 
+#include <optional>
+
 namespace impm
 {
   /// `crater depth` (`Axis`: x in 2D, x,z in 3D; `Initial surface
@@ -29,8 +31,9 @@ namespace impm
     values(const SimulationState<dim> &state) const override;
 
   private:
-    Point<dim - 1> axis;
-    double         surface_height = 0;
+    /// The axis; its cells are found once per grid.
+    mutable std::optional<postprocess_tools::VerticalLine<dim>> axis;
+    double surface_height = 0;
   };
 
   template <int dim>
@@ -65,7 +68,7 @@ namespace impm
           throw InputError("Postprocess/Crater depth/Axis = '" + text +
                            "' must be one position ('x' in 2D, 'x,z' in "
                            "3D).");
-        axis = axes[0];
+        axis.emplace(axes[0]);
       }
     else
       throw InputError("Postprocess/List of postprocessors: 'crater "
@@ -85,7 +88,7 @@ namespace impm
   {
     // From the bottom up: the first fluid cell followed by air (the bottom
     // itself if the crater reaches it, the top if the column is full).
-    const auto all    = postprocess_tools::vertical_column(state, axis);
+    const auto all    = axis->column(state);
     double     height = state.grid.lower_corner[1];
     if (!all.empty() && all[0].second < 0)
       {

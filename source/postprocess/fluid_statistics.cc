@@ -41,7 +41,7 @@ namespace impm
         speed2 = std::max(speed2, s);
       }
     if (state.level_set != nullptr)
-      for (const unsigned int c : state.cells->owned_cells)
+      for (const unsigned int c : state.level_set->owned_region)
         n_fluid += state.level_set->type[c] == CellType::fluid;
     const MPI_Comm comm = state.grid.communicator;
     return {Utilities::MPI::sum(mass, comm),

@@ -92,7 +92,7 @@ namespace impm
     };
 
     std::vector<double> force(dim, 0.);
-    for (const unsigned int c : table.owned_cells)
+    for (const unsigned int c : state.level_set->owned_region)
       {
         if (type[c] != CellType::fluid)
           continue;

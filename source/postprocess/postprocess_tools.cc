@@ -60,25 +60,31 @@ namespace impm
 
     template <int dim>
     std::vector<std::pair<double, double>>
-    vertical_column(const SimulationState<dim> &state,
-                    const Point<dim - 1>       &location)
+    VerticalLine<dim>::column(const SimulationState<dim> &state)
     {
       const auto &table = *state.cells;
-      const auto &phi   = state.level_set->phi;
-      std::vector<std::pair<double, double>> column;
-      for (const unsigned int c : table.owned_cells)
+      if (generation != table.generation)
         {
-          bool on_line = true;
-          for (unsigned int k = 0, d = 0; d < dim; ++d)
-            if (d != 1)
-              {
-                const double x = location[k++];
-                on_line &= x >= table.lower[c][d] &&
-                           x < table.lower[c][d] + table.extents[c][d];
-              }
-          if (on_line)
-            column.emplace_back(table.centres[c][1], phi[c]);
+          cells.clear();
+          for (const unsigned int c : table.owned_cells)
+            {
+              bool on_line = true;
+              for (unsigned int k = 0, d = 0; d < dim; ++d)
+                if (d != 1)
+                  {
+                    const double x = location[k++];
+                    on_line &= x >= table.lower[c][d] &&
+                               x < table.lower[c][d] + table.extents[c][d];
+                  }
+              if (on_line)
+                cells.push_back(c);
+            }
+          generation = table.generation;
         }
+      const auto                            &phi = state.level_set->phi;
+      std::vector<std::pair<double, double>> column;
+      for (const unsigned int c : cells)
+        column.emplace_back(table.centres[c][1], phi[c]);
       std::vector<std::pair<double, double>> all;
       for (const auto &part :
            Utilities::MPI::all_gather(state.grid.communicator, column))
@@ -87,13 +93,12 @@ namespace impm
       return all;
     }
 
-#define IMPM_INSTANTIATE(dim)                                                \
-  template std::vector<Point<dim>> parse_point_list<dim>(                    \
-    const std::string &, const std::string &);                               \
-  template void require_cell_fields<dim>(const SimulationState<dim> &,       \
-                                         const std::string &);               \
-  template std::vector<std::pair<double, double>> vertical_column<dim>(      \
-    const SimulationState<dim> &, const Point<dim - 1> &);
+#define IMPM_INSTANTIATE(dim)                                                  \
+  template std::vector<Point<dim>> parse_point_list<dim>(const std::string &,  \
+                                                         const std::string &); \
+  template void require_cell_fields<dim>(const SimulationState<dim> &,         \
+                                         const std::string &);                 \
+  template class VerticalLine<dim>;
     IMPM_INSTANTIATE(1)
     IMPM_INSTANTIATE(2)
     IMPM_INSTANTIATE(3)

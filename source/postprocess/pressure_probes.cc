@@ -33,6 +33,15 @@ namespace impm
 
   private:
     std::vector<Point<dim>> probes;
+
+    /// Per probe, found once per grid (CellTable::generation), so that a
+    /// row costs the probes, not the grid's cells: the first owned cell
+    /// that holds it (-1: none), and for a probe in the obstacle the owned
+    /// cell with an obstacle face nearest to it (-1: none) and the squared
+    /// distance to that cell's closed box.
+    mutable unsigned int        generation = ~0u;
+    mutable std::vector<int>    holding_cell, nearest_cell;
+    mutable std::vector<double> nearest_distance2;
   };
 
   template <int dim>
@@ -87,53 +96,64 @@ namespace impm
   PressureProbesPostprocessor<dim>::values(
     const SimulationState<dim> &state) const
   {
-    const auto         &table = *state.cells;
-    std::vector<double> sum(probes.size(), 0.), found(probes.size(), 0.);
-    for (unsigned int i = 0; i < probes.size(); ++i)
-      for (const unsigned int c : table.owned_cells)
-        if (table.contains(c, probes[i]))
-          {
-            // On a face between two cells, the first owned one counts.
-            if (state.level_set->type[c] == CellType::fluid)
-              sum[i] = (*state.pressure)[c];
-            found[i] = 1;
-            break;
-          }
-    // A probe in the obstacle: the cell with an obstacle face nearest to it
-    // (distance to the cell's closed box), over all ranks.
-    constexpr double    infinity = std::numeric_limits<double>::infinity();
-    std::vector<double> nearest(probes.size(), infinity),
-      nearest_value(probes.size(), 0.);
-    for (unsigned int i = 0; i < probes.size(); ++i)
-      if (state.grid.obstacle.contains(probes[i]))
-        for (const unsigned int c : table.owned_cells)
-          for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
-            if (f->neighbor < 0 && f->boundary_id == 2 * dim)
+    const auto      &table    = *state.cells;
+    constexpr double infinity = std::numeric_limits<double>::infinity();
+    if (generation != table.generation)
+      {
+        holding_cell.assign(probes.size(), -1);
+        nearest_cell.assign(probes.size(), -1);
+        nearest_distance2.assign(probes.size(), infinity);
+        for (unsigned int i = 0; i < probes.size(); ++i)
+          for (const unsigned int c : table.owned_cells)
+            if (table.contains(c, probes[i]))
               {
-                double d2 = 0;
-                for (unsigned int d = 0; d < dim; ++d)
-                  {
-                    const double below = table.lower[c][d] - probes[i][d];
-                    const double above = probes[i][d] - table.lower[c][d] -
-                                         table.extents[c][d];
-                    const double out = std::max({below, above, 0.});
-                    d2 += out * out;
-                  }
-                if (d2 < nearest[i])
-                  {
-                    nearest[i] = d2;
-                    nearest_value[i] =
-                      state.level_set->type[c] == CellType::fluid ?
-                        (*state.pressure)[c] :
-                        0.;
-                  }
+                // On a face between two cells, the first owned one counts.
+                holding_cell[i] = c;
                 break;
               }
-    std::vector<double> least(probes.size());
-    Utilities::MPI::min(nearest, state.grid.communicator, least);
+        // A probe in the obstacle: the cell with an obstacle face nearest
+        // to it (distance to the cell's closed box), over all ranks below.
+        for (unsigned int i = 0; i < probes.size(); ++i)
+          if (state.grid.obstacle.contains(probes[i]))
+            for (const unsigned int c : table.owned_cells)
+              for (auto f = table.faces_begin(c); f != table.faces_end(c); ++f)
+                if (f->neighbor < 0 && f->boundary_id == 2 * dim)
+                  {
+                    double d2 = 0;
+                    for (unsigned int d = 0; d < dim; ++d)
+                      {
+                        const double below = table.lower[c][d] - probes[i][d];
+                        const double above = probes[i][d] - table.lower[c][d] -
+                                             table.extents[c][d];
+                        const double out = std::max({below, above, 0.});
+                        d2 += out * out;
+                      }
+                    if (d2 < nearest_distance2[i])
+                      {
+                        nearest_distance2[i] = d2;
+                        nearest_cell[i]      = c;
+                      }
+                    break;
+                  }
+        generation = table.generation;
+      }
+    const auto fluid_pressure = [&](const int c) {
+      return state.level_set->type[c] == CellType::fluid ? (*state.pressure)[c]
+                                                         : 0.;
+    };
+    std::vector<double> sum(probes.size(), 0.), found(probes.size(), 0.);
     for (unsigned int i = 0; i < probes.size(); ++i)
-      if (found[i] == 0 && std::isfinite(nearest[i]) && nearest[i] == least[i])
-        sum[i] = nearest_value[i], found[i] = 1;
+      if (holding_cell[i] >= 0)
+        {
+          sum[i]   = fluid_pressure(holding_cell[i]);
+          found[i] = 1;
+        }
+    std::vector<double> least(probes.size());
+    Utilities::MPI::min(nearest_distance2, state.grid.communicator, least);
+    for (unsigned int i = 0; i < probes.size(); ++i)
+      if (found[i] == 0 && std::isfinite(nearest_distance2[i]) &&
+          nearest_distance2[i] == least[i])
+        sum[i] = fluid_pressure(nearest_cell[i]), found[i] = 1;
     // Ties between ranks: the mean of the cells that hold the point.
     Utilities::MPI::sum(sum, state.grid.communicator, sum);
     Utilities::MPI::sum(found, state.grid.communicator, found);

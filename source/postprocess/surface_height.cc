@@ -25,7 +25,8 @@ namespace impm
     values(const SimulationState<dim> &state) const override;
 
   private:
-    std::vector<Point<dim - 1>> locations;
+    /// One per location; their cells are found once per grid.
+    mutable std::vector<postprocess_tools::VerticalLine<dim>> lines;
   };
 
   template <int dim>
@@ -48,9 +49,13 @@ namespace impm
     if constexpr (dim > 1)
       {
         prm.enter_subsection("Surface height");
-        locations = parse_point_list<dim - 1>(
-          prm.get("Locations"), "Postprocess/Surface height/Locations");
+        const auto locations =
+          parse_point_list<dim - 1>(prm.get("Locations"),
+                                    "Postprocess/Surface height/Locations");
         prm.leave_subsection();
+        lines.clear();
+        for (const auto &location : locations)
+          lines.emplace_back(location);
         if (locations.empty())
           throw InputError("Postprocess/List of postprocessors names "
                            "'surface height' but Postprocess/Surface "
@@ -66,7 +71,7 @@ namespace impm
   SurfaceHeightPostprocessor<dim>::column_names() const
   {
     std::vector<std::string> names;
-    for (unsigned int i = 0; i < locations.size(); ++i)
+    for (unsigned int i = 0; i < lines.size(); ++i)
       names.push_back("surface_height_" + std::to_string(i));
     return names;
   }
@@ -84,9 +89,9 @@ namespace impm
     const SimulationState<dim> &state) const
   {
     std::vector<double> heights;
-    for (const auto &location : locations)
+    for (auto &line : lines)
       {
-        const auto all = postprocess_tools::vertical_column(state, location);
+        const auto all    = line.column(state);
         double     height = state.grid.lower_corner[1];
         for (unsigned int i = all.size(); i-- > 0;)
           if (all[i].second < 0)

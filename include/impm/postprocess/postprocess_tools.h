@@ -30,12 +30,28 @@ namespace impm
     require_cell_fields(const SimulationState<dim> &state,
                         const std::string          &name);
 
-    /// The cells on the vertical line through @p location (x in 2D, x,z in
-    /// 3D), all ranks': (centre height, phi), from the bottom up.
+    /// The vertical line through a location (x in 2D, x,z in 3D). Its
+    /// owned cells are found once per grid (CellTable::generation), so that
+    /// reading a column costs the column's cells, not the grid's
+    /// (doc/performance.md, cost follows the fluid).
     template <int dim>
-    std::vector<std::pair<double, double>>
-    vertical_column(const SimulationState<dim> &state,
-                    const Point<dim - 1>       &location);
+    class VerticalLine
+    {
+    public:
+      explicit VerticalLine(const Point<dim - 1> &location)
+          : location(location)
+      {}
+
+      /// The cells on the line, all ranks': (centre height, phi), from the
+      /// bottom up (collective).
+      std::vector<std::pair<double, double>>
+      column(const SimulationState<dim> &state);
+
+    private:
+      Point<dim - 1>            location;
+      unsigned int              generation = ~0u;
+      std::vector<unsigned int> cells;
+    };
 
     /// The height where phi changes sign between entries i and i + 1 of a
     /// column (linear between the centres).
