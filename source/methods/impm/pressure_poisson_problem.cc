@@ -87,8 +87,10 @@ namespace impm
     prm.declare_entry("Reuse preconditioner",
                       "true",
                       Patterns::Bool(),
-                      "Keep the AMG hierarchy from one step to the next "
-                      "while the set of fluid cells does not change.");
+                      "Keep the AMG aggregates from one step to the next "
+                      "while the fluid stays in the matrix's superset of "
+                      "cells, and recompute the rest of the hierarchy on "
+                      "them (false: a new hierarchy every step).");
     prm.leave_subsection();
   }
 
