@@ -5,6 +5,7 @@
 #include <impm/postprocess/postprocess_tools.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace impm
 {
@@ -42,6 +43,14 @@ namespace impm
                 throw InputError(parameter + " = " + text + ": <" +
                                  coordinates[d] + "> is not a number.");
               }
+          // As parse_point(): a NaN or infinite coordinate matches no cell,
+          // and the column would be read silently as empty.
+          for (unsigned int d = 0; d < dim; ++d)
+            if (!std::isfinite(p[d]))
+              throw InputError(parameter + " = " + text + ": <" +
+                               coordinates[d] +
+                               "> is not allowed: coordinates must be "
+                               "finite.");
           result.push_back(p);
         }
       return result;
