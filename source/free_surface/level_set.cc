@@ -30,10 +30,13 @@ namespace impm
     constexpr unsigned char n_layers  = 3;
     constexpr double        air_limit = n_layers;
 
-    /// Euclidean distance from @p x to the box of half-length @p l at @p c.
+    /// The squared Euclidean distance from @p x to the box of half-length
+    /// @p l at @p c.
     template <int dim>
     inline double
-    distance_to_box(const Point<dim> &x, const Point<dim> &c, const double l)
+    squared_distance_to_box(const Point<dim> &x,
+                            const Point<dim> &c,
+                            const double      l)
     {
       double sum = 0;
       for (unsigned int d = 0; d < dim; ++d)
@@ -42,7 +45,7 @@ namespace impm
           if (outside > 0)
             sum += outside * outside;
         }
-      return std::sqrt(sum);
+      return sum;
     }
 
     /// The Godunov upwind solution u of sum_k ((u - a_k)^+ / h_k)^2 = 1.
@@ -136,13 +139,20 @@ namespace impm
         for (const unsigned int k : table.ghost_cells)
           d[k] = infinity;
       }
+    // d holds the squared distance until the first layer is known: the
+    // square root, taken once per cell, is monotone, so the minimum is the
+    // same (to the bit) as the minimum of the distances; and a centre that
+    // a domain covers (d = 0, most cells inside the fluid) needs no more.
     std::vector<unsigned int> near; // the cells with d: the first layer
     const auto add_domain = [&](const unsigned int k, const PointDomain &p) {
       for (auto c = table.vertex_neighbors_begin(k);
            c != table.vertex_neighbors_end(k);
            ++c)
-        d[*c] = std::min(d[*c],
-                         distance_to_box(table.centres[*c], p.centre, p.half_length));
+        if (d[*c] > 0)
+          d[*c] = std::min(d[*c],
+                           squared_distance_to_box(table.centres[*c],
+                                                   p.centre,
+                                                   p.half_length));
     };
     for (const unsigned int k : points.occupied_cells())
       {
@@ -169,18 +179,6 @@ namespace impm
                 add_domain(k, p);
               }
           }
-    // A ghost cell's owner knows all points around it, this rank only
-    // those of its ghost cells: the ghosts take their owners' d, which adds
-    // the ghost cells next to the other ranks' points (and their
-    // neighbours here) to the region.
-    table.exchange_to_ghosts(d);
-    for (const unsigned int k : table.ghost_cells)
-      if (std::isfinite(d[k]))
-        near.push_back(k);
-    // More layers of vertex neighbours. A rank knows every neighbour of
-    // its own cells, so it numbers their layers right; the owners' numbers
-    // then go to the ghosts before the next layer, and the region is the
-    // same on any number of ranks.
     region.clear();
     const auto add = [&](const unsigned int k, const unsigned char l) {
       if (layer[k] == 0)
@@ -190,7 +188,23 @@ namespace impm
         }
     };
     for (const unsigned int k : near)
-      add(k, 1);
+      if (layer[k] == 0)
+        {
+          add(k, 1);
+          d[k] = std::sqrt(d[k]);
+        }
+    // A ghost cell's owner knows all points around it, this rank only
+    // those of its ghost cells: the ghosts take their owners' d, which adds
+    // the ghost cells next to the other ranks' points (and their
+    // neighbours here) to the region.
+    table.exchange_to_ghosts(d);
+    for (const unsigned int k : table.ghost_cells)
+      if (std::isfinite(d[k]))
+        add(k, 1);
+    // More layers of vertex neighbours. A rank knows every neighbour of
+    // its own cells, so it numbers their layers right; the owners' numbers
+    // then go to the ghosts before the next layer, and the region is the
+    // same on any number of ranks.
     for (unsigned char l = 2; l <= n_layers; ++l)
       {
         const std::size_t previous = region.size();

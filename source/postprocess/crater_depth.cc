@@ -80,6 +80,7 @@ namespace impm
   CraterDepthPostprocessor<dim>::initialize(const SimulationState<dim> &s)
   {
     postprocess_tools::require_cell_fields(s, "crater depth");
+    axis->require_in_box(s, "Postprocess/Crater depth/Axis", 0);
   }
 
   template <int dim>

@@ -66,11 +66,17 @@ namespace impm
                           state.dt > 0 ?
                         fluid->viscosity :
                         0.;
-    LinearAlgebra::distributed::Vector<double> velocity;
-    if (mu > 0)
+    // The nodal velocity with its ghost values: a copy only where they are
+    // not valid (a copy per row made each row cost the whole grid).
+    const LinearAlgebra::distributed::Vector<double> *nodal =
+      state.nodal_velocity;
+    LinearAlgebra::distributed::Vector<double> ghosted;
+    if (mu > 0 && nodal->get_partitioner()->n_ghost_indices() > 0 &&
+        !nodal->has_ghost_elements())
       {
-        velocity = *state.nodal_velocity;
-        velocity.update_ghost_values();
+        ghosted = *nodal;
+        ghosted.update_ghost_values();
+        nodal = &ghosted;
       }
     // The Q1 gradient grad v of cell k at the reference point xi.
     const auto gradient = [&](const unsigned int k, const Point<dim> &xi) {
@@ -84,7 +90,7 @@ namespace impm
       for (unsigned int v = 0; v < Q1Shape<dim>::n; ++v)
         for (unsigned int i = 0; i < dim; ++i)
           {
-            const double v_i = velocity(dof_cell->vertex_dof_index(v, i));
+            const double v_i = (*nodal)(dof_cell->vertex_dof_index(v, i));
             for (unsigned int j = 0; j < dim; ++j)
               G[i][j] += v_i * shape.gradient[j][v];
           }

@@ -6,12 +6,22 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 
 namespace impm
 {
   namespace postprocess_tools
   {
     const char *const axis_names[3] = {"x", "y", "z"};
+
+    std::string
+    number_text(const double value)
+    {
+      std::ostringstream text;
+      text << std::setprecision(10) << value;
+      return text.str();
+    }
 
     template <int dim>
     std::vector<Point<dim>>
@@ -25,13 +35,11 @@ namespace impm
           const std::vector<std::string> coordinates =
             Utilities::split_string_list(item, ',');
           if (coordinates.size() != dim)
-            throw InputError(parameter + " = " + text + ": the point <" +
-                             item + "> has " +
-                             std::to_string(coordinates.size()) +
-                             " coordinates; Dimension = " +
-                             std::to_string(dim) + " needs " +
-                             std::to_string(dim) +
-                             " per point, points separated by ';'.");
+            throw InputError(parameter + " = " + text + ": the point <" + item +
+                             "> has " + std::to_string(coordinates.size()) +
+                             " coordinates, where " + std::to_string(dim) +
+                             " are needed per point (points separated by "
+                             "';').");
           Point<dim> p;
           for (unsigned int d = 0; d < dim; ++d)
             try
@@ -68,6 +76,27 @@ namespace impm
     }
 
     template <int dim>
+    void
+    VerticalLine<dim>::require_in_box(const SimulationState<dim> &state,
+                                      const std::string          &parameter,
+                                      const unsigned int          index) const
+    {
+      for (unsigned int k = 0, d = 0; d < dim; ++d)
+        if (d != 1)
+          {
+            const double x     = location[k++];
+            const double lower = state.grid.lower_corner[d];
+            const double upper = state.grid.upper_corner[d];
+            if (x < lower || x > upper)
+              throw InputError(
+                parameter + ": location " + std::to_string(index) + " has " +
+                axis_names[d] + " = " + number_text(x) +
+                ", outside the box: it must lie in [" + number_text(lower) +
+                ", " + number_text(upper) + "].");
+          }
+    }
+
+    template <int dim>
     std::vector<std::pair<double, double>>
     VerticalLine<dim>::column(const SimulationState<dim> &state)
     {
@@ -77,13 +106,21 @@ namespace impm
           cells.clear();
           for (const unsigned int c : table.owned_cells)
             {
+              // Half-open cells, but the box's upper face belongs to the
+              // cells below it: a line on the right wall is the wall's
+              // column, not an empty one.
               bool on_line = true;
               for (unsigned int k = 0, d = 0; d < dim; ++d)
                 if (d != 1)
                   {
-                    const double x = location[k++];
-                    on_line &= x >= table.lower[c][d] &&
-                               x < table.lower[c][d] + table.extents[c][d];
+                    const double x     = location[k++];
+                    const double lower = table.lower[c][d];
+                    const double upper = lower + table.extents[c][d];
+                    on_line &=
+                      x >= lower &&
+                      (x < upper || (x >= state.grid.upper_corner[d] &&
+                                     upper > state.grid.upper_corner[d] -
+                                               0.5 * table.extents[c][d]));
                   }
               if (on_line)
                 cells.push_back(c);

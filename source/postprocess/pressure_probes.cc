@@ -87,8 +87,23 @@ namespace impm
     postprocess_tools::require_cell_fields(s, "pressure probes");
     for (unsigned int i = 0; i < probes.size(); ++i)
       if (!s.grid.box_contains(probes[i]))
-        throw InputError("Postprocess/Pressure probes/Points: point " +
-                         std::to_string(i) + " lies outside the grid.");
+        {
+          std::string point, lower, upper;
+          for (unsigned int d = 0; d < dim; ++d)
+            {
+              const std::string separator = d == 0 ? "" : ", ";
+              point += separator + postprocess_tools::number_text(probes[i][d]);
+              lower += separator +
+                       postprocess_tools::number_text(s.grid.lower_corner[d]);
+              upper += separator +
+                       postprocess_tools::number_text(s.grid.upper_corner[d]);
+            }
+          throw InputError("Postprocess/Pressure probes/Points: point " +
+                           std::to_string(i) + " <" + point +
+                           "> lies outside the box: every point must lie "
+                           "between Grid/Lower corner <" +
+                           lower + "> and Grid/Upper corner <" + upper + ">.");
+        }
   }
 
   template <int dim>

@@ -81,6 +81,8 @@ namespace impm
   SurfaceHeightPostprocessor<dim>::initialize(const SimulationState<dim> &s)
   {
     postprocess_tools::require_cell_fields(s, "surface height");
+    for (unsigned int i = 0; i < lines.size(); ++i)
+      lines[i].require_in_box(s, "Postprocess/Surface height/Locations", i);
   }
 
   template <int dim>

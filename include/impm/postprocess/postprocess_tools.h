@@ -18,6 +18,11 @@ namespace impm
     /// The axis names of the column names: x, y, z.
     extern const char *const axis_names[3];
 
+    /// @p value as an error message shows it: up to 10 significant digits,
+    /// no trailing zeros.
+    std::string
+    number_text(const double value);
+
     /// Parses 'x,y; x,y; ...' into points, naming @p parameter in errors.
     template <int dim>
     std::vector<Point<dim>>
@@ -41,6 +46,13 @@ namespace impm
       explicit VerticalLine(const Point<dim - 1> &location)
           : location(location)
       {}
+
+      /// InputError naming @p parameter and the location's @p index unless
+      /// the line lies in the box (its faces included).
+      void
+      require_in_box(const SimulationState<dim> &state,
+                     const std::string          &parameter,
+                     const unsigned int          index) const;
 
       /// The cells on the line, all ranks': (centre height, phi), from the
       /// bottom up (collective).

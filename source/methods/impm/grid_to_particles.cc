@@ -213,6 +213,13 @@ namespace impm
                                 std::abs(x[d] - x0[d]) *
                                   (1. / table.extents[c][d]));
       it->set_location(x);
+      // The sort's first half, as in the explicit step: the new reference
+      // location of a point that stayed in its cell, the others for
+      // MaterialPoints::relocate().
+      if (!MaterialPoints<dim>::locate_in_cell(*it,
+                                               table.lower[c],
+                                               table.extents[c]))
+        mpm.leaving.push_back(it);
 
       // sigma = s - p I (eq. 24; only s enters the internal force), with
       // the cell's pressure.
@@ -239,6 +246,7 @@ namespace impm
     };
     using GridValues          = typename ExplicitMPM<dim>::GridValues;
     constexpr unsigned int moving = GridValues::value | GridValues::increment;
+    mpm.leaving.clear();
     if (viscous || with_solids)
       mpm.template for_each_point<moving | GridValues::gradient>(
         mpm.velocity_new, &mpm.velocity_old, update);

@@ -477,8 +477,9 @@ namespace impm
       grid_to_particles(dt_taken);
     }
     {
+      // G2P located the points that stayed in their cells.
       PhaseTimer phase(mpm.timer, "sort");
-      points.sort_into_cells(grid, table, time + dt_taken);
+      points.relocate(grid, table, time + dt_taken, mpm.leaving);
     }
     if (advected_surface)
       {
