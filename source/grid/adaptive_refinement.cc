@@ -1,10 +1,11 @@
 #include <deal.II/base/mpi.h>
 
 #include <deal.II/distributed/tria.h>
+#include <deal.II/distributed/tria_base.h>
 
+#include <impm/core/exceptions.h>
 #include <impm/grid/adaptive_refinement.h>
 #include <impm/grid/cell_field_transfer.h>
-#include <impm/core/exceptions.h>
 
 #include <algorithm>
 #include <cmath>
@@ -518,12 +519,24 @@ namespace impm
   AdaptiveRefinement<dim>::imbalance(const BackgroundGrid<dim> &grid,
                                      const MaterialPoints<dim> &points) const
   {
-    // The partition's own measure: the summed cell weights of each rank.
-    double         local        = 0;
+    // The partition's own measure: the summed cell weights of each rank,
+    // sum_c cell_weight(n_c) = n_cells cell_weight(0) + n_points
+    // (cell_weight(1) - cell_weight(0)) since the weight is affine in n_c
+    // (exact in integers): no loop over the grid, which cost 2 ms every
+    // fifth step of the 2-rank default scene (doc/performance.md).
+    Assert(cell_weight(2) - cell_weight(1) == cell_weight(1) - cell_weight(0),
+           ExcMessage("imbalance() needs a cell weight affine in n."));
     const MPI_Comm communicator = grid.communicator;
-    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
-      if (cell->is_locally_owned())
-        local += cell_weight(points.handler.n_particles_in_cell(cell));
+    const auto    *distributed =
+      dynamic_cast<const parallel::TriangulationBase<dim> *>(
+        &grid.get_triangulation());
+    const unsigned int n_cells = distributed != nullptr
+                                   ? distributed->n_locally_owned_active_cells()
+                                   : grid.get_triangulation().n_active_cells();
+    const double       local =
+      static_cast<double>(n_cells) * cell_weight(0) +
+      static_cast<double>(points.handler.n_locally_owned_particles()) *
+        (cell_weight(1) - cell_weight(0));
     const double most = Utilities::MPI::max(local, communicator);
     const double mean = Utilities::MPI::sum(local, communicator) /
                         Utilities::MPI::n_mpi_processes(communicator);
