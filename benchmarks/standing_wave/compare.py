@@ -8,6 +8,7 @@ Prints, at each extremum of the simulated elevation eta = surface_height - 1
 prosperetti.py (a0 = 0.01, k = pi, g = 1, h = 1), and the largest difference
 over the record in units of a0.
 """
+import csv
 import math
 import sys
 
@@ -20,7 +21,6 @@ def main():
     nu = float(sys.argv[3]) if len(sys.argv) > 3 else 0.005
     column = sys.argv[4] if len(sys.argv) > 4 else "surface_height_0"
     a0 = 0.01 * math.cos(math.pi * x)
-    import csv
     rows = list(csv.DictReader(open(path)))
     t = [float(r["time"]) for r in rows]
     eta = [float(r[column]) - 1 for r in rows]
@@ -28,8 +28,6 @@ def main():
     worst = max(abs(e - a) for e, a in zip(eta, theory)) / a0
     r = analyse(path, 1.0, column)
     print("%s: largest |eta - theory| = %.3f a0 over t <= %g s" % (path, worst, t[-1]))
-    for (te, ee) in r["extrema"] + []:
-        pass
     extrema = analyse_all(t, eta)
     for te, ee in extrema:
         at = amplitude([te], nu=nu, a0=a0)[0]
