@@ -180,19 +180,17 @@ namespace impm
               }
           }
     region.clear();
+    // Adds cell k to the region in layer l unless it is in it; true if so.
     const auto add = [&](const unsigned int k, const unsigned char l) {
-      if (layer[k] == 0)
-        {
-          layer[k] = l;
-          region.push_back(k);
-        }
+      if (layer[k] != 0)
+        return false;
+      layer[k] = l;
+      region.push_back(k);
+      return true;
     };
     for (const unsigned int k : near)
-      if (layer[k] == 0)
-        {
-          add(k, 1);
-          d[k] = std::sqrt(d[k]);
-        }
+      if (add(k, 1))
+        d[k] = std::sqrt(d[k]);
     // A ghost cell's owner knows all points around it, this rank only
     // those of its ghost cells: the ghosts take their owners' d, which adds
     // the ghost cells next to the other ranks' points (and their

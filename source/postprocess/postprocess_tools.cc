@@ -2,26 +2,17 @@
 #include <deal.II/base/utilities.h>
 
 #include <impm/core/exceptions.h>
+#include <impm/core/parameter_tools.h>
 #include <impm/postprocess/postprocess_tools.h>
 
 #include <algorithm>
 #include <cmath>
-#include <iomanip>
-#include <sstream>
 
 namespace impm
 {
   namespace postprocess_tools
   {
     const char *const axis_names[3] = {"x", "y", "z"};
-
-    std::string
-    number_text(const double value)
-    {
-      std::ostringstream text;
-      text << std::setprecision(10) << value;
-      return text.str();
-    }
 
     template <int dim>
     std::vector<Point<dim>>

@@ -1,6 +1,7 @@
 #include <deal.II/base/mpi.h>
 
 #include <impm/core/exceptions.h>
+#include <impm/core/parameter_tools.h>
 #include <impm/postprocess/interface.h>
 #include <impm/postprocess/postprocess_tools.h>
 
@@ -92,11 +93,9 @@ namespace impm
           for (unsigned int d = 0; d < dim; ++d)
             {
               const std::string separator = d == 0 ? "" : ", ";
-              point += separator + postprocess_tools::number_text(probes[i][d]);
-              lower += separator +
-                       postprocess_tools::number_text(s.grid.lower_corner[d]);
-              upper += separator +
-                       postprocess_tools::number_text(s.grid.upper_corner[d]);
+              point += separator + number_text(probes[i][d]);
+              lower += separator + number_text(s.grid.lower_corner[d]);
+              upper += separator + number_text(s.grid.upper_corner[d]);
             }
           throw InputError("Postprocess/Pressure probes/Points: point " +
                            std::to_string(i) + " <" + point +

@@ -18,11 +18,6 @@ namespace impm
     /// The axis names of the column names: x, y, z.
     extern const char *const axis_names[3];
 
-    /// @p value as an error message shows it: up to 10 significant digits,
-    /// no trailing zeros.
-    std::string
-    number_text(const double value);
-
     /// Parses 'x,y; x,y; ...' into points, naming @p parameter in errors.
     template <int dim>
     std::vector<Point<dim>>
