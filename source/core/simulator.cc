@@ -156,7 +156,10 @@ namespace impm
         const bool checkpoint_due =
           checkpoint.interval > 0 && time.step % checkpoint.interval == 0;
         if (checkpoint_due)
-          write_checkpoint();
+          {
+            write_checkpoint();
+            partition_as_after_checkpoint();
+          }
         if (root)
           time.print_progress(progress_stream,
                               live,

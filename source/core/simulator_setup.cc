@@ -29,6 +29,8 @@ namespace impm
     adaptive.initialize(grid, points);
     method->reinit_nodal_fields();
     update_cell_fields();
+    if (checkpoint.resume)
+      partition_as_after_checkpoint();
     // A resumed run goes on with the checkpoint's grid and partition; the
     // next step that is a multiple of Interval adapts and balances it, as
     // the uninterrupted run would.
@@ -151,6 +153,24 @@ namespace impm
         method->reinit_nodal_fields();
         update_cell_fields();
       }
+  }
+
+  template <int dim>
+  void
+  Simulator<dim>::partition_as_after_checkpoint()
+  {
+    if (dim == 1 || Utilities::MPI::n_mpi_processes(communicator) == 1)
+      return;
+    TimerOutput::Scope phase(timer, "refinement");
+    for (const auto &cell : grid.get_triangulation().active_cell_iterators())
+      {
+        cell->clear_refine_flag();
+        cell->clear_coarsen_flag();
+      }
+    adaptive.execute(grid, cells, points);
+    method->after_grid_change();
+    method->reinit_nodal_fields();
+    update_cell_fields();
   }
 
   template <int dim>
@@ -361,18 +381,19 @@ namespace impm
 
   // The class is instantiated in simulator.cc; these are its members
   // defined here.
-#define IMPM_INSTANTIATE(dim)                                           \
-  template void                 Simulator<dim>::setup();                \
-  template void                 Simulator<dim>::update_cell_fields();   \
-  template SimulationState<dim> Simulator<dim>::state() const;          \
-  template void                 Simulator<dim>::adapt_grid(const bool); \
-  template void                 Simulator<dim>::write_output(const bool);         \
-  template void                 Simulator<dim>::keep_failed_state();    \
-  template void Simulator<dim>::stop_on_signal(const bool, const bool);  \
-  template void                 Simulator<dim>::write_checkpoint();     \
-  template typename Checkpoint<dim>::Contents                           \
-                Simulator<dim>::collect_checkpoint() const;             \
-  template void Simulator<dim>::resume();                               \
+#define IMPM_INSTANTIATE(dim)                                             \
+  template void                 Simulator<dim>::setup();                  \
+  template void                 Simulator<dim>::update_cell_fields();     \
+  template SimulationState<dim> Simulator<dim>::state() const;            \
+  template void                 Simulator<dim>::adapt_grid(const bool);   \
+  template void                 Simulator<dim>::write_output(const bool); \
+  template void                 Simulator<dim>::keep_failed_state();      \
+  template void Simulator<dim>::stop_on_signal(const bool, const bool);   \
+  template void Simulator<dim>::write_checkpoint();                       \
+  template void Simulator<dim>::partition_as_after_checkpoint();          \
+  template typename Checkpoint<dim>::Contents                             \
+                Simulator<dim>::collect_checkpoint() const;               \
+  template void Simulator<dim>::resume();                                 \
   template void Simulator<dim>::finish_resume();
   IMPM_INSTANTIATE(1)
   IMPM_INSTANTIATE(2)

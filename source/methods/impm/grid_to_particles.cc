@@ -24,12 +24,18 @@ namespace impm
   void
   IncompressibleMPM<dim>::extrapolate_velocity(const bool into_air)
   {
-    constexpr unsigned int n_vertices = 1u << dim;
-    Vector                &v          = mpm.velocity_new;
-    const Vector          &m          = mpm.mass;
-    const auto            &cell_dofs  = mpm.local_cell_dofs();
+    Vector &v = mpm.velocity_new;
+    mark_fluid_nodes();
+    extrapolate(v, into_air);
+    grid.local_velocity_constraints.distribute_and_import(v);
+  }
 
-    // Fluid nodes: the vertices of fluid cells.
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::mark_fluid_nodes()
+  {
+    constexpr unsigned int n_vertices = 1u << dim;
+    const auto            &cell_dofs  = mpm.local_cell_dofs();
     zero_in_region(fluid_node);
     for (const unsigned int c : level_set.owned_region)
       if (level_set.type[c] == CellType::fluid)
@@ -38,7 +44,15 @@ namespace impm
             fluid_node.local_element(cell_dofs[c][vertex * dim + d]) = 1;
     fluid_node.compress(VectorOperation::max);
     fluid_node.update_ghost_values();
+  }
 
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::extrapolate(Vector &v, const bool into_air)
+  {
+    constexpr unsigned int n_vertices = 1u << dim;
+    const Vector          &m          = mpm.mass;
+    const auto            &cell_dofs  = mpm.local_cell_dofs();
     // Two passes of constant extrapolation, each from the nodes of a cell
     // that are sources into the others: first from the fluid nodes into the
     // air nodes next to them (the decoupled free-surface scheme of section
@@ -89,7 +103,6 @@ namespace impm
               gradient.local_element(k) / weight.local_element(k);
         v.update_ghost_values();
       }
-    grid.local_velocity_constraints.distribute_and_import(v);
   }
 
   // rk3_position() runs once per point and step in G2P (and again in
@@ -285,10 +298,18 @@ namespace impm
 
   // The class is instantiated in incompressible_mpm.cc; these are its
   // members defined here.
-#define IMPM_INSTANTIATE(dim) \
-  template void IncompressibleMPM<dim>::extrapolate_velocity(const bool); \
-  template Tensor<1, dim> IncompressibleMPM<dim>::velocity_at(const unsigned int, const Point<dim> &) const; \
-  template Point<dim> IncompressibleMPM<dim>::rk3_position(const unsigned int, const Point<dim> &, const Tensor<1, dim> &, const double) const; \
+#define IMPM_INSTANTIATE(dim)                                              \
+  template void IncompressibleMPM<dim>::extrapolate_velocity(const bool);  \
+  template void IncompressibleMPM<dim>::extrapolate(Vector &, const bool); \
+  template void IncompressibleMPM<dim>::mark_fluid_nodes();                \
+  template Tensor<1, dim> IncompressibleMPM<dim>::velocity_at(             \
+    const unsigned int,                                                    \
+    const Point<dim> &) const;                                             \
+  template Point<dim> IncompressibleMPM<dim>::rk3_position(                \
+    const unsigned int,                                                    \
+    const Point<dim> &,                                                    \
+    const Tensor<1, dim> &,                                                \
+    const double) const;                                                   \
   template void IncompressibleMPM<dim>::grid_to_particles(const double);
   IMPM_INSTANTIATE(1)
   IMPM_INSTANTIATE(2)

@@ -75,21 +75,37 @@ namespace impm
   {
     prm.declare_entry(
       "Viscous step",
-      "explicit",
-      Patterns::Selection("explicit|implicit"),
+      "automatic",
+      Patterns::Selection("automatic|explicit|implicit"),
       "explicit: the deviatoric stress of the last step's velocity enters "
       "v* as a force (seed 1 eq. 26-27); the time step then also obeys the "
       "viscous limit rho h^2 / (2 dim mu). implicit: the viscous force of "
       "v* itself, a nodal SPD system solved by CG at every step; the step "
-      "is limited by advection (and surface tension) only "
-      "(doc/incompressible_mpm.md).");
+      "is limited by advection (and surface tension) only. automatic: "
+      "implicit if the run's first step without the viscous limit is "
+      "longer than a quarter of that limit at the finest occupied cell "
+      "(where the explicit step's viscous mass floor starts to bind: a "
+      "viscous scene), explicit otherwise (water at any practical cell "
+      "size) and with Interpolation = GIMP; chosen once at t = 0 and "
+      "printed in the run's first line (doc/incompressible_mpm.md).");
   }
 
   template <int dim>
   void
   ImplicitViscosity<dim>::parse_parameters(ParameterHandler &prm)
   {
-    enabled = prm.get("Viscous step") == "implicit";
+    const std::string choice = prm.get("Viscous step");
+    automatic                = choice == "automatic";
+    enabled                  = choice == "implicit";
+  }
+
+  template <int dim>
+  void
+  ImplicitViscosity<dim>::choose(const double first_step,
+                                 const double explicit_limit)
+  {
+    if (automatic)
+      enabled = first_step > explicit_limit / 4;
   }
 
   template <int dim>
@@ -213,7 +229,8 @@ namespace impm
                                 const double                     viscosity,
                                 const double                     dt,
                                 Vector                          &velocity,
-                                Vector                          *velocity_star)
+                                Vector                          *velocity_star,
+                                const Vector *pressure_velocity)
   {
     Timer       timer;
     const auto &partitioner = *mass.get_partitioner();
@@ -243,6 +260,25 @@ namespace impm
       return G[((v * n_vertices + w) * dim + a) * dim + b];
     };
 
+    // Incremental pressure correction: the viscous operator acts on the
+    // velocity with the last step's pressure gradient applied.
+    if (pressure_velocity != nullptr)
+      {
+        if (predictor.size() == 0 ||
+            predictor.get_partitioner().get() != &partitioner)
+          predictor.reinit(mass.get_partitioner());
+        predictor.zero_out_ghost_values();
+        for (unsigned int a = 0; a < n_active_owned; ++a)
+          {
+            const unsigned int k = active_dofs[a];
+            predictor.local_element(k) =
+              mass.local_element(k) > 0
+                ? dt * pressure_velocity->local_element(k)
+                : 0.;
+          }
+        increment_constraints.distribute(predictor);
+        predictor.update_ghost_values();
+      }
     matrix = 0;
     rhs    = 0;
     // The matrix's storage, for fast_entries and diagonal_place.
@@ -288,7 +324,9 @@ namespace impm
             }
         cell_dofs_in_fe_order(grid, cell_dofs[c], partitioner, dofs);
         for (unsigned int i = 0; i < n_dofs; ++i)
-          cell_velocity[i] = velocity(dofs[i]);
+          cell_velocity[i] =
+            velocity(dofs[i]) +
+            (pressure_velocity != nullptr ? predictor(dofs[i]) : 0.);
         cell_matrix.vmult(cell_rhs, cell_velocity);
         cell_rhs *= -1.;
         if (fast_block[c] < 0)
@@ -405,6 +443,7 @@ namespace impm
   void
   ImplicitViscosity<dim>::save(SavedState &state) const
   {
+    state.set("viscous_implicit", enabled);
     state.set("viscous_n_solves", n_solves);
     state.set("viscous_total_iterations", total_iterations);
     state.set("viscous_n_patterns", n_patterns);
@@ -419,6 +458,11 @@ namespace impm
     // Checkpoints from before the implicit step have none.
     if (!state.has("viscous_n_solves"))
       return;
+    // What `automatic` chose at t = 0; a checkpoint from before the choice
+    // was written with the explicit step.
+    if (automatic)
+      enabled = state.has("viscous_implicit") &&
+                state.get_count("viscous_implicit", 1) != 0;
     const unsigned int most = std::numeric_limits<unsigned int>::max();
     n_solves                = state.get_count("viscous_n_solves", most);
     total_iterations        = state.get_count("viscous_total_iterations", most);

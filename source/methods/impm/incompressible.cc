@@ -32,9 +32,10 @@ namespace impm
           "without hanging nodes (its WENO stencils are uniform): Grid/"
           "Static refinement/Levels must be 0, not " +
           std::to_string(scene.grid.static_refinement_levels) + ".");
-      if (impm.implicit_viscosity.enabled &&
-          prm.get(std::vector<std::string>{"Material points"},
-                  "Interpolation") == "GIMP")
+      const bool gimp = prm.get(std::vector<std::string>{"Material points"},
+                                "Interpolation") == "GIMP";
+      impm.implicit_viscosity.automatic &= !gimp; // explicit, as below
+      if (impm.implicit_viscosity.enabled && gimp)
         throw InputError(
           "Incompressible/Viscous step = implicit is not allowed with "
           "Material points/Interpolation = GIMP: its operator is built with "
@@ -56,8 +57,7 @@ namespace impm
             refuse("Incompressible/Free surface = advected level set",
                    "the level set is the surface of all the material; use "
                    "Free surface = particles.");
-          if (prm.get(std::vector<std::string>{"Material points"},
-                      "Interpolation") == "GIMP")
+          if (gimp)
             refuse("Material points/Interpolation = GIMP",
                    "the solids' nodal density is built with the standard "
                    "functions; use Interpolation = MPM.");
@@ -99,7 +99,27 @@ namespace impm
     void
     Incompressible<dim>::initialize_state()
     {
-      impm.initialize_pressure();
+      const auto &time_stepping = this->scene.time_stepping;
+      impm.initialize_pressure([&]() {
+        TimeStepLimit limit;
+        return time_stepping.fixed_time_step > 0
+                 ? time_stepping.fixed_time_step
+                 : impm.stable_time_step(time_stepping.cfl_number,
+                                         time_stepping.maximum_time_step,
+                                         limit);
+      });
+    }
+
+    template <int dim>
+    std::string
+    Incompressible<dim>::description() const
+    {
+      const auto &fluid =
+        dynamic_cast<const NewtonianFluid<dim> &>(this->scene.bodies[0]);
+      if (fluid.viscosity == 0)
+        return "iMPM";
+      return impm.implicit_viscosity.enabled ? "iMPM, implicit viscous step"
+                                             : "iMPM, explicit viscous step";
     }
 
     template <int dim>

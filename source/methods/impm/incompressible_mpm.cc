@@ -156,6 +156,12 @@ namespace impm
     nodal_fields_generation = table.generation;
     for (Vector *field : {&gradient, &weight, &fluid_node, &velocity_star})
       mpm.add_nodal_field(*field);
+    // Not a field of the engine's, which zeroes those at every step: it
+    // lasts from step 5 to the next step's viscous solve.
+    pressure_velocity.reinit(mpm.mass);
+    pressure_velocity_dofs.clear();
+    pressure_velocity_current = false;
+
     if (with_solids)
       mpm.add_nodal_field(nodal_volume);
   }
@@ -318,7 +324,8 @@ namespace impm
 
   template <int dim>
   void
-  IncompressibleMPM<dim>::initialize_pressure()
+  IncompressibleMPM<dim>::initialize_pressure(
+    const std::function<double()> &first_time_step)
   {
     // The first step's solve for a scene at rest, without the step: the
     // pressure of the forces at t = 0 (the hydrostatic one in a tank), so
@@ -328,6 +335,18 @@ namespace impm
     update_nodal_fields();
     update_free_surface();
     mpm.update_active_region(level_set.region);
+    if (implicit_viscosity.automatic && fluid.viscosity > 0)
+      {
+        double h_min = std::numeric_limits<double>::infinity();
+        for (const unsigned int c : mpm.occupied_cells())
+          for (const double h : table.extents[c])
+            h_min = std::min(h_min, h);
+        h_min = Utilities::MPI::min(h_min, grid.communicator);
+        implicit_viscosity.enabled = true; // the step without its limit
+        implicit_viscosity.choose(first_time_step(),
+                                  fluid.viscous_time_step(h_min));
+        set_internal_force();
+      }
     mpm.particle_to_grid(/*forces=*/true);
     mpm.mass.update_ghost_values();
     const double dt = 1;
@@ -337,6 +356,12 @@ namespace impm
     divergence_at_centres(advected_surface ? mpm.velocity_new : velocity_star,
                           divergence);
     solve_for_pressure(dt, /*report=*/true); // no last step: the forces alone
+    if (implicit_viscosity.enabled && !with_solids)
+      {
+        // The first viscous solve's predictor: this pressure's gradient (a
+        // tank at rest is then at rest from the first step on).
+        pressure_velocity_of_cell_pressure();
+      }
     // The first step starts as it did without this solve: from a zero
     // pressure and a new hierarchy.
     for (const unsigned int c : level_set.region)
@@ -356,6 +381,44 @@ namespace impm
           write_symmetric_tensor(sigma,
                                  &point.get_properties()[Props::stress]);
       }
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::store_pressure_velocity()
+  {
+    for (const unsigned int k : pressure_velocity_dofs)
+      pressure_velocity.local_element(k) = 0;
+    pressure_velocity_dofs.assign(mpm.active_dofs().begin(),
+                                  mpm.active_dofs().begin() +
+                                    mpm.n_active_owned);
+    for (const unsigned int k : pressure_velocity_dofs)
+      pressure_velocity.local_element(k) =
+        -gradient.local_element(k) / fluid.density;
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::pressure_velocity_of_cell_pressure()
+  {
+    // A resumed run has read the owned cells' pressure only.
+    table.exchange_to_ghosts(pressure_problem.pressure);
+    nodal_pressure_gradient(gradient);
+    store_pressure_velocity();
+    mark_fluid_nodes();
+    extrapolate_pressure_velocity();
+  }
+
+  template <int dim>
+  void
+  IncompressibleMPM<dim>::extrapolate_pressure_velocity()
+  {
+    // The air nodes next to the surface take the fluid's, as the velocity
+    // does (section 4.4): a gradient that fell to 0 there would be a shear
+    // at the surface for the viscous operator.
+    pressure_velocity.update_ghost_values();
+    extrapolate(pressure_velocity, true);
+    pressure_velocity_current = true;
   }
 
   template <int dim>
@@ -385,6 +448,14 @@ namespace impm
     if (implicit_viscosity.enabled)
       {
         PhaseTimer phase(mpm.timer, "viscous step");
+        // Incremental pressure correction (doc/incompressible_mpm.md, "The
+        // implicit viscous step"): the viscous operator acts on v_e with
+        // the last pressure's gradient applied, -dt / rho grad p^n, so that
+        // a flow in balance (a viscous tank at rest, a channel's Poiseuille
+        // profile) is not changed by the split into a viscous step without
+        // pressure and a projection.
+        if (!with_solids && !pressure_velocity_current)
+          pressure_velocity_of_cell_pressure(); // a new grid or checkpoint
         implicit_viscosity.solve(grid,
                                  table,
                                  points,
@@ -397,7 +468,8 @@ namespace impm
                                  fluid.viscosity,
                                  dt,
                                  mpm.velocity_new,
-                                 advected_surface ? nullptr : &velocity_star);
+                                 advected_surface ? nullptr : &velocity_star,
+                                 with_solids ? nullptr : &pressure_velocity);
       }
 
     // 4: the pressure Poisson problem, laplacian p = (rho / dt) div v*.
@@ -418,6 +490,9 @@ namespace impm
 
     // 5: v = v* - dt / rho grad p at the nodes with mass (eq. 25).
     nodal_pressure_gradient(gradient);
+    const bool incremental = implicit_viscosity.enabled && !with_solids;
+    if (incremental) // for the next step's viscous solve
+      store_pressure_velocity();
     // With solids the node's own density: v = v* - dt V_I / m_I grad p,
     // so that the pressure's force on the nodes, -V_I grad p, is the same
     // for the fluid and the solid (doc/solids_and_fsi.md).
@@ -470,6 +545,8 @@ namespace impm
     {
       PhaseTimer phase(mpm.timer, "G2P");
       extrapolate_velocity(true); // applies the velocity conditions
+      if (incremental)
+        extrapolate_pressure_velocity(); // from the same fluid nodes
       dt_taken = shorten_path(dt_taken);
       // Each shortening returns a step below the one it was given.
       if (dt_taken != dt)
@@ -571,7 +648,8 @@ namespace impm
     pressure_time         = state.get("pressure_time");
     transfer_time         = state.get("transfer_time");
     pressure_problem.load(state);
-    implicit_viscosity.load(state);
+    implicit_viscosity.load(state); // automatic: the choice made at t = 0
+    set_internal_force();
   }
 
   template class IncompressibleMPM<1>;

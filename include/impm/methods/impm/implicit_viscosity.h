@@ -65,6 +65,19 @@ namespace impm
 
     /// Whether the viscous force is implicit.
     bool enabled = false;
+    /// `Viscous step = automatic`: choose() decides at t = 0.
+    bool automatic = false;
+
+    /**
+     * With `automatic`, the implicit step if @p first_step, the run's first
+     * step without the viscous limit (the fixed one, or the CFL limits at
+     * t = 0), exceeds a quarter of @p explicit_limit = rho h^2 / (2 dim mu)
+     * at the finest occupied cell: from about there on the explicit step's
+     * viscous mass floor binds at full nodes and lowers the viscosity
+     * (doc/incompressible_mpm.md, "Choosing the viscous step").
+     */
+    void
+    choose(const double first_step, const double explicit_limit);
 
     /**
      * v* from the prediction @p velocity (v_e = v^n + dt f_ext / m with the
@@ -75,8 +88,13 @@ namespace impm
      * superset of @p cells) and is rebuilt when @p cells leave it. Adds
      * delta to the owned entries of @p velocity and, if not null, of
      * @p velocity_star (v_e with the hanging nodes only), applies their
-     * conditions and updates their ghosts. Returns the CG iterations; a
-     * solve that does not converge is a RunFailure.
+     * conditions and updates their ghosts. With @p pressure_velocity
+     * (-grad p^n / rho of the last step, ghosted) the viscous operator acts
+     * on v_e + dt pressure_velocity, the prediction with the last
+     * pressure's gradient, instead of v_e (incremental pressure correction:
+     * a flow in balance is not changed by the split into this step and the
+     * projection); delta is still added to v_e. Returns the CG iterations;
+     * a solve that does not converge is a RunFailure.
      */
     unsigned int
     solve(const BackgroundGrid<dim>       &grid,
@@ -91,7 +109,8 @@ namespace impm
           const double                     viscosity,
           const double                     dt,
           Vector                          &velocity,
-          Vector                          *velocity_star);
+          Vector                          *velocity_star,
+          const Vector                    *pressure_velocity = nullptr);
 
     /// CG stops at this fraction of the right-hand side's norm (the
     /// pressure solve's default).
@@ -143,6 +162,8 @@ namespace impm
     AffineConstraints<double>      increment_constraints;
     TrilinosWrappers::SparseMatrix matrix;
     TrilinosWrappers::MPI::Vector  increment, rhs;
+    /// dt pressure_velocity with the conditions of delta (scratch).
+    Vector predictor;
     /// 1 / diagonal, 0 in the rows that are zero.
     TrilinosWrappers::MPI::Vector inverse_diagonal;
   };

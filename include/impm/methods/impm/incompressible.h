@@ -24,11 +24,9 @@ namespace impm
       /// does not go with the grid.
       Incompressible(const Scene<dim> &scene, ParameterHandler &prm);
 
+      /// "iMPM", with the viscous step of a viscous fluid.
       std::string
-      description() const override
-      {
-        return "iMPM";
-      }
+      description() const override;
 
       void
       update_cell_fields() override;
@@ -86,12 +84,14 @@ namespace impm
       load_cell_fields(const std::vector<std::vector<double>> &fields) override;
 
       /// A resumed run builds a new AMG hierarchy at its first solve, and
-      /// starts its first implicit viscous solve from zero.
+      /// starts its first implicit viscous solve from zero with the
+      /// pressure's velocity from the cell pressure.
       void
       after_checkpoint() override
       {
         impm.pressure_problem.reset_preconditioner();
         impm.implicit_viscosity.reset_start();
+        impm.reset_pressure_velocity();
       }
 
       /// The step's stages, for the unit tests.

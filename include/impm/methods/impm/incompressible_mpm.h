@@ -94,9 +94,12 @@ namespace impm
     step(const std::function<double()> &choose_time_step, const double time);
 
     /// The pressure of the scene at t = 0 (the first step's solve, without
-    /// the step), into reported_pressure() and the points' stress.
+    /// the step), into reported_pressure() and the points' stress; first,
+    /// with `Viscous step = automatic`, the choice of the viscous step from
+    /// @p first_time_step() (the run's step at t = 0, called with the
+    /// viscous limit lifted).
     void
-    initialize_pressure();
+    initialize_pressure(const std::function<double()> &first_time_step);
 
     /**
      * The cell pressure the run reports (cells, probes, the points' stress,
@@ -131,6 +134,14 @@ namespace impm
     stable_time_step(const double   cfl,
                      const double   maximum,
                      TimeStepLimit &limit);
+
+    /// The next implicit viscous solve builds pressure_velocity from the
+    /// cell pressure (after a checkpoint, as a resumed run must).
+    void
+    reset_pressure_velocity()
+    {
+      pressure_velocity_current = false;
+    }
 
     /// The nodal pressure gradient of eq. 44-51 from `pressure_problem`'s
     /// pressure and the level set into @p gradient (ghosted, one entry per
@@ -237,6 +248,25 @@ namespace impm
     /// mass next to nodes with mass (one layer each).
     void
     extrapolate_velocity(const bool into_air);
+    /// fluid_node: 1 at the vertices of fluid cells.
+    void
+    mark_fluid_nodes();
+    /// The passes of extrapolate_velocity() on @p field (ghosted), from the
+    /// nodes mark_fluid_nodes() marked.
+    void
+    extrapolate(Vector &field, const bool into_air);
+    /// pressure_velocity = -gradient / rho at the owned active dofs (0 at
+    /// those of the last call).
+    void
+    store_pressure_velocity();
+    /// pressure_velocity from the fluid nodes into the air nodes next to
+    /// them; it is then current for the next viscous solve.
+    void
+    extrapolate_pressure_velocity();
+    /// pressure_velocity from the cell pressure on the present surface (at
+    /// t = 0, after a change of the grid or a checkpoint).
+    void
+    pressure_velocity_of_cell_pressure();
     /// PIC/FLIP, RK3-TVD and the stress update.
     void
     grid_to_particles(const double dt);
@@ -311,6 +341,15 @@ namespace impm
     /// v* with the hanging nodes beside a wall interpolated from their
     /// masters before the walls' conditions: the divergence's input.
     Vector velocity_star;
+    /// The implicit viscous step's -grad p^n / rho of the last step's
+    /// pressure and surface at the nodes with mass, extrapolated into the
+    /// air nodes next to the surface; current until the grid changes or a
+    /// checkpoint is written (the next viscous solve then builds it from
+    /// the cell pressure, in the run that resumes as in the one that goes
+    /// on).
+    Vector                    pressure_velocity;
+    std::vector<unsigned int> pressure_velocity_dofs;
+    bool                      pressure_velocity_current = false;
 
     /// Zeroes @p field (a field of mpm.add_nodal_field(), so zero outside the
     /// active region already) on the region and on the ghost entries.
