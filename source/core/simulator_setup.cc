@@ -29,11 +29,11 @@ namespace impm
     adaptive.initialize(grid, points);
     method->reinit_nodal_fields();
     update_cell_fields();
+    // A resumed run goes on with the checkpoint's grid, partitioned as the
+    // run that wrote it went on; the next step that is a multiple of
+    // Interval adapts and balances it, as the uninterrupted run would.
     if (checkpoint.resume)
       partition_as_after_checkpoint();
-    // A resumed run goes on with the checkpoint's grid and partition; the
-    // next step that is a multiple of Interval adapts and balances it, as
-    // the uninterrupted run would.
     if (!checkpoint.resume)
       {
         adapt_grid(/*initial=*/true);

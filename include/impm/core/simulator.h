@@ -152,10 +152,10 @@ namespace impm
     /**
      * On more than one rank: repartitions by the points' cell weights
      * whatever the balance, after a checkpoint was written and after one
-     * was read. p4est partitions a loaded forest by its cell count, so
-     * without this a resumed run would be split otherwise than the one that
-     * wrote the checkpoint and repartition at other steps; with it, both go
-     * on from the same partition (doc/checkpoint.md).
+     * was read. p4est distributes a loaded forest anew, not by the
+     * points, so without this a resumed run would be split otherwise than
+     * the one that wrote the checkpoint and repartition at other steps;
+     * with it, both go on from the same partition (doc/checkpoint.md).
      */
     void
     partition_as_after_checkpoint();
