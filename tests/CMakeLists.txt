@@ -24,3 +24,20 @@ foreach(_program ${_impm_test_programs})
     endif()
   endforeach()
 endforeach()
+
+# A test on N ranks takes N of ctest's slots (deal.II counts N / 2 above 2
+# ranks and 1 below, for hyperthreads): beside another test, a 2-rank run's
+# ranks wait for each other in turns on a 2-core machine
+# (obstacle_dam_break.mpirun=2: 27 s alone, 226 s beside other tests).
+cmake_host_system_information(RESULT _impm_cores QUERY NUMBER_OF_LOGICAL_CORES)
+file(GLOB _impm_mpi_outputs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*.mpirun=*.output)
+foreach(_output ${_impm_mpi_outputs})
+  string(REGEX REPLACE "^.*\\.mpirun=([0-9]+)\\.output$" "\\1" _ranks "${_output}")
+  string(REGEX REPLACE "output$" "${_impm_build_suffix}" _test "tests/${_output}")
+  if(_ranks GREATER _impm_cores)
+    set(_ranks ${_impm_cores})
+  endif()
+  if(TEST ${_test})
+    set_tests_properties(${_test} PROPERTIES PROCESSORS ${_ranks})
+  endif()
+endforeach()

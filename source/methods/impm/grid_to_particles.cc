@@ -178,7 +178,7 @@ namespace impm
     using particle_iterator = typename ExplicitMPM<dim>::particle_iterator;
     // With the implicit viscous step the fluid's points carry no deviatoric
     // stress: with solids the engine's internal force would take it again.
-    const bool viscous = fluid.viscosity > 0 && !implicit_viscosity.enabled;
+    const bool viscous = explicit_viscous_step();
     // The blend per unit time of the fluid's own step (fluid_time_step).
     const double chi        = fluid_time_step > dt ?
                                 pic_fraction * dt / fluid_time_step :

@@ -106,6 +106,7 @@ namespace impm
                  ? time_stepping.fixed_time_step
                  : impm.stable_time_step(time_stepping.cfl_number,
                                          time_stepping.maximum_time_step,
+                                         /*viscous_limit=*/false,
                                          limit);
       });
     }
@@ -114,9 +115,7 @@ namespace impm
     std::string
     Incompressible<dim>::description() const
     {
-      const auto &fluid =
-        dynamic_cast<const NewtonianFluid<dim> &>(this->scene.bodies[0]);
-      if (fluid.viscosity == 0)
+      if (!impm.viscous())
         return "iMPM";
       return impm.implicit_viscosity.enabled ? "iMPM, implicit viscous step"
                                              : "iMPM, explicit viscous step";
@@ -158,11 +157,12 @@ namespace impm
       const auto   &time_stepping = this->scene.time_stepping;
       TimeStepLimit limit         = TimeStepLimit::fixed;
       const double  dt =
-        time_stepping.fixed_time_step > 0 ?
-           time_stepping.fixed_time_step :
-           impm.stable_time_step(time_stepping.cfl_number,
-                                time_stepping.maximum_time_step,
-                                limit);
+        time_stepping.fixed_time_step > 0
+           ? time_stepping.fixed_time_step
+           : impm.stable_time_step(time_stepping.cfl_number,
+                                  time_stepping.maximum_time_step,
+                                  !impm.implicit_viscosity.enabled,
+                                  limit);
       ++limit_counts[static_cast<unsigned int>(limit)];
       return dt;
     }

@@ -84,8 +84,7 @@ namespace impm
     implicit_viscosity.parse_parameters(prm);
     prm.leave_subsection();
     // An inviscid fluid has no viscous step to take.
-    implicit_viscosity.enabled =
-      implicit_viscosity.enabled && fluid.viscosity > 0;
+    implicit_viscosity.enabled = implicit_viscosity.enabled && viscous();
     set_internal_force();
     const double alpha_max = 1. / (1u << dim);
     if (hourglass.alpha > alpha_max)
@@ -138,8 +137,7 @@ namespace impm
     // inviscid fluid without solids, nor for the fluid with the implicit
     // viscous step (whose points then carry no deviatoric stress, and whose
     // nodes need no viscous mass floor).
-    const bool explicit_viscosity =
-      fluid.viscosity > 0 && !implicit_viscosity.enabled;
+    const bool explicit_viscosity = explicit_viscous_step();
     mpm.internal_force = explicit_viscosity || with_solids ?
                            ExplicitMPM<dim>::InternalForce::deviatoric :
                            ExplicitMPM<dim>::InternalForce::none;
@@ -335,16 +333,11 @@ namespace impm
     update_nodal_fields();
     update_free_surface();
     mpm.update_active_region(level_set.region);
-    if (implicit_viscosity.automatic && fluid.viscosity > 0)
+    if (implicit_viscosity.automatic && viscous())
       {
-        double h_min = std::numeric_limits<double>::infinity();
-        for (const unsigned int c : mpm.occupied_cells())
-          for (const double h : table.extents[c])
-            h_min = std::min(h_min, h);
-        h_min = Utilities::MPI::min(h_min, grid.communicator);
-        implicit_viscosity.enabled = true; // the step without its limit
         implicit_viscosity.choose(first_time_step(),
-                                  fluid.viscous_time_step(h_min));
+                                  fluid.viscous_time_step(
+                                    smallest_occupied_extent()));
         set_internal_force();
       }
     mpm.particle_to_grid(/*forces=*/true);
@@ -356,7 +349,7 @@ namespace impm
     divergence_at_centres(advected_surface ? mpm.velocity_new : velocity_star,
                           divergence);
     solve_for_pressure(dt, /*report=*/true); // no last step: the forces alone
-    if (implicit_viscosity.enabled && !with_solids)
+    if (incremental_pressure_correction())
       {
         // The first viscous solve's predictor: this pressure's gradient (a
         // tank at rest is then at rest from the first step on).
@@ -454,7 +447,7 @@ namespace impm
         // a flow in balance (a viscous tank at rest, a channel's Poiseuille
         // profile) is not changed by the split into a viscous step without
         // pressure and a projection.
-        if (!with_solids && !pressure_velocity_current)
+        if (incremental_pressure_correction() && !pressure_velocity_current)
           pressure_velocity_of_cell_pressure(); // a new grid or checkpoint
         implicit_viscosity.solve(grid,
                                  table,
@@ -469,7 +462,9 @@ namespace impm
                                  dt,
                                  mpm.velocity_new,
                                  advected_surface ? nullptr : &velocity_star,
-                                 with_solids ? nullptr : &pressure_velocity);
+                                 incremental_pressure_correction()
+                                   ? &pressure_velocity
+                                   : nullptr);
       }
 
     // 4: the pressure Poisson problem, laplacian p = (rho / dt) div v*.
@@ -490,8 +485,7 @@ namespace impm
 
     // 5: v = v* - dt / rho grad p at the nodes with mass (eq. 25).
     nodal_pressure_gradient(gradient);
-    const bool incremental = implicit_viscosity.enabled && !with_solids;
-    if (incremental) // for the next step's viscous solve
+    if (incremental_pressure_correction()) // for the next viscous solve
       store_pressure_velocity();
     // With solids the node's own density: v = v* - dt V_I / m_I grad p,
     // so that the pressure's force on the nodes, -V_I grad p, is the same
@@ -545,7 +539,7 @@ namespace impm
     {
       PhaseTimer phase(mpm.timer, "G2P");
       extrapolate_velocity(true); // applies the velocity conditions
-      if (incremental)
+      if (incremental_pressure_correction())
         extrapolate_pressure_velocity(); // from the same fluid nodes
       dt_taken = shorten_path(dt_taken);
       // Each shortening returns a step below the one it was given.

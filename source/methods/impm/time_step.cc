@@ -24,6 +24,7 @@ namespace impm
   double
   IncompressibleMPM<dim>::stable_time_step(const double   cfl,
                                            const double   maximum,
+                                           const bool     viscous_limit,
                                            TimeStepLimit &limit)
   {
     using Props = ParticleProperties<dim>;
@@ -65,9 +66,9 @@ namespace impm
     inflow_speed = Utilities::MPI::max(inflow_speed, grid.communicator);
     if (inflow_speed > 0)
       dt_adv = std::min(dt_adv, cfl * h_min / inflow_speed);
-    const double dt_viscous =
-      implicit_viscosity.enabled ? std::numeric_limits<double>::infinity() :
-                                   cfl * fluid.viscous_time_step(h_min);
+    const double dt_viscous   = viscous_limit
+                                  ? cfl * fluid.viscous_time_step(h_min)
+                                  : std::numeric_limits<double>::infinity();
     const double dt_capillary = cfl * fluid.capillary_time_step(h_min);
     double       dt           = dt_adv;
     limit                     = TimeStepLimit::advection;
@@ -102,16 +103,23 @@ namespace impm
     // or an RK3 stage of it a cell on, moves per second: in almost every
     // step this cheap bound shows that no point crosses a cell, and the
     // points need not be visited.
-    const Vector &v               = mpm.velocity_new;
-    double        largest_speed   = 0;
-    double        smallest_extent = std::numeric_limits<double>::max();
+    const Vector &v             = mpm.velocity_new;
+    double        largest_speed = 0;
     for (const unsigned int k : mpm.active_dofs())
       largest_speed = std::max(largest_speed, std::abs(v.local_element(k)));
+    return Utilities::MPI::max(largest_speed, table.communicator) /
+           smallest_occupied_extent();
+  }
+
+  template <int dim>
+  double
+  IncompressibleMPM<dim>::smallest_occupied_extent() const
+  {
+    double smallest = std::numeric_limits<double>::infinity();
     for (const unsigned int c : mpm.occupied_cells())
-      for (unsigned int d = 0; d < dim; ++d)
-        smallest_extent = std::min(smallest_extent, table.extents[c][d]);
-    return Utilities::MPI::max(largest_speed / smallest_extent,
-                               table.communicator);
+      for (const double h : table.extents[c])
+        smallest = std::min(smallest, h);
+    return Utilities::MPI::min(smallest, table.communicator);
   }
 
   template <int dim>
@@ -230,12 +238,18 @@ namespace impm
 
   // The class is instantiated in incompressible_mpm.cc; these are its
   // members defined here.
-#define IMPM_INSTANTIATE(dim) \
-  template double IncompressibleMPM<dim>::stable_time_step(const double, const double, TimeStepLimit &); \
-  template double IncompressibleMPM<dim>::shorten_step(const double); \
-  template double IncompressibleMPM<dim>::shorten_path(const double); \
-  template double IncompressibleMPM<dim>::crossing_bound() const; \
-  template void IncompressibleMPM<dim>::check_not_blown_up(const double, const double) const; \
+#define IMPM_INSTANTIATE(dim)                                                \
+  template double IncompressibleMPM<dim>::stable_time_step(const double,     \
+                                                           const double,     \
+                                                           const bool,       \
+                                                           TimeStepLimit &); \
+  template double IncompressibleMPM<dim>::shorten_step(const double);        \
+  template double IncompressibleMPM<dim>::shorten_path(const double);        \
+  template double IncompressibleMPM<dim>::crossing_bound() const;            \
+  template double IncompressibleMPM<dim>::smallest_occupied_extent() const;  \
+  template void   IncompressibleMPM<dim>::check_not_blown_up(const double,   \
+                                                           const double)   \
+    const;                                                                   \
   template void IncompressibleMPM<dim>::scale_increment(const double);
   IMPM_INSTANTIATE(1)
   IMPM_INSTANTIATE(2)

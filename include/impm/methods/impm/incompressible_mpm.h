@@ -96,8 +96,8 @@ namespace impm
     /// The pressure of the scene at t = 0 (the first step's solve, without
     /// the step), into reported_pressure() and the points' stress; first,
     /// with `Viscous step = automatic`, the choice of the viscous step from
-    /// @p first_time_step() (the run's step at t = 0, called with the
-    /// viscous limit lifted).
+    /// @p first_time_step() (the run's step at t = 0 without the viscous
+    /// limit).
     void
     initialize_pressure(const std::function<double()> &first_time_step);
 
@@ -127,13 +127,27 @@ namespace impm
      * limit (a point at speed v accelerating with a moves at most cfl
      * cells: v dt + a dt^2 / 2 = cfl h, per cell with material; a = the
      * last step's largest point acceleration, at least |g|) and cfl times
-     * the viscous and the capillary limits; capped at @p maximum. @p limit
-     * says which.
+     * the capillary limit and, with @p viscous_limit, the explicit viscous
+     * one; capped at @p maximum. @p limit says which.
      */
     double
     stable_time_step(const double   cfl,
                      const double   maximum,
+                     const bool     viscous_limit,
                      TimeStepLimit &limit);
+
+    /// Whether the fluid has a viscosity (a viscous step to take).
+    bool
+    viscous() const
+    {
+      return fluid.viscosity > 0;
+    }
+    /// Whether the viscous force is the engine's explicit deviatoric stress.
+    bool
+    explicit_viscous_step() const
+    {
+      return viscous() && !implicit_viscosity.enabled;
+    }
 
     /// The next implicit viscous solve builds pressure_velocity from the
     /// cell pressure (after a checkpoint, as a resumed run must).
@@ -174,6 +188,18 @@ namespace impm
     /// present grid velocity (collective).
     double
     crossing_bound() const;
+    /// The smallest edge of the cells with points, over all ranks
+    /// (collective).
+    double
+    smallest_occupied_extent() const;
+    /// The implicit viscous step's predictor is the last pressure's
+    /// gradient (not with solids: doc/incompressible_mpm.md, "The implicit
+    /// viscous step").
+    bool
+    incremental_pressure_correction() const
+    {
+      return implicit_viscosity.enabled && !with_solids;
+    }
     /// Throws RunFailure when @p cells, the cells points would cross in
     /// @p dt, says that the pressure has blown up.
     void
